@@ -1,0 +1,42 @@
+# The two commands of the README, and a few for developers.
+#   make run    build and start the controller on the simulated drive
+#   make test   build and run every test (dev build, then the TSan run of the loop tests)
+CONFIG ?= config/paper_mecanum.json
+JOBS ?= $(shell nproc)
+
+.PHONY: deps run test test-dev test-tsan test-asan build release bench clean
+
+deps:
+	@scripts/install-deps.sh
+
+build: deps
+	cmake --preset dev >/dev/null
+	cmake --build --preset dev -j $(JOBS)
+
+release: deps
+	cmake --preset release >/dev/null
+	cmake --build --preset release -j $(JOBS)
+
+run: build
+	./build/dev/server/mecanumd --config $(CONFIG)
+
+test: test-dev test-tsan
+
+test-dev: build
+	ctest --preset dev -j $(JOBS)
+
+test-tsan: deps
+	cmake --preset tsan >/dev/null
+	cmake --build --preset tsan -j $(JOBS)
+	ctest --preset tsan
+
+test-asan: deps
+	cmake --preset asan >/dev/null
+	cmake --build --preset asan -j $(JOBS)
+	ctest --preset asan -j $(JOBS)
+
+bench: release
+	@echo "see bench/README.md"
+
+clean:
+	rm -rf build
