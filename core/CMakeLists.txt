@@ -1,0 +1,22 @@
+# The robot: pure kinematics, config, the control loop and the drives.
+
+add_library(mecanumd_kinematics STATIC
+  kinematics/types.cpp
+  kinematics/wheel_geometry.cpp
+  kinematics/kinematics.cpp
+  kinematics/saturation.cpp
+  kinematics/feasible_region.cpp
+  kinematics/odometry.cpp
+)
+target_include_directories(mecanumd_kinematics PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(mecanumd_kinematics PUBLIC Eigen3::Eigen)
+
+add_library(mecanumd_config STATIC
+  config/config_json.cpp
+)
+target_link_libraries(mecanumd_config PUBLIC mecanumd_kinematics nlohmann_json::nlohmann_json)
+
+# The control loop and drives are added by core/loop and core/drive.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/loop/CMakeLists.txt)
+  add_subdirectory(loop)
+endif()

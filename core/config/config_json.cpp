@@ -1,0 +1,376 @@
+#include "core/config/config_json.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <fstream>
+#include <numbers>
+#include <set>
+#include <sstream>
+
+namespace mecanumd {
+namespace {
+
+using nlohmann::json;
+
+constexpr double kDegPerRad = 180.0 / std::numbers::pi;
+
+std::string Got(const json& v) {
+  std::string s = v.dump();
+  if (s.size() > 40) s = s.substr(0, 37) + "...";
+  return " (got " + s + ")";
+}
+
+// Reads one JSON object, tracking its JSON pointer for messages and refusing
+// fields it was not asked about.
+class ObjectReader {
+ public:
+  ObjectReader(const json& j, std::string path, const std::string& source) : j_(j), path_(std::move(path)), source_(source) {
+    if (!j_.is_object()) Fail(path_.empty() ? "/" : path_, "must be an object" + Got(j_));
+  }
+
+  [[noreturn]] void Fail(const std::string& path, const std::string& rule) const { throw ConfigError(source_, path, rule); }
+  [[nodiscard]] std::string PathOf(const std::string& key) const { return path_ + "/" + key; }
+  [[nodiscard]] bool Has(const std::string& key) const { return j_.contains(key); }
+  [[nodiscard]] const json& Raw(const std::string& key) {
+    seen_.insert(key);
+    return j_.at(key);
+  }
+
+  void Number(const std::string& key, double& out, double lo, double hi, bool lo_open = false, bool required = false) {
+    if (!Has(key)) {
+      if (required) Fail(PathOf(key), "is required");
+      return;
+    }
+    const json& v = Raw(key);
+    if (!v.is_number()) Fail(PathOf(key), "must be a number" + Got(v));
+    const double d = v.get<double>();
+    if (!std::isfinite(d)) Fail(PathOf(key), "must be a finite number" + Got(v));
+    const bool low_bad = lo_open ? !(d > lo) : !(d >= lo);
+    if (low_bad || d > hi) {
+      std::ostringstream os;
+      if (lo_open && hi == INFINITY) os << "must be > " << lo;
+      else if (hi == INFINITY) os << "must be >= " << lo;
+      else os << "must be between " << lo << " and " << hi;
+      Fail(PathOf(key), os.str() + Got(v));
+    }
+    out = d;
+  }
+  void Integer(const std::string& key, int& out, int lo, int hi) {
+    if (!Has(key)) return;
+    const json& v = Raw(key);
+    if (!v.is_number_integer()) Fail(PathOf(key), "must be an integer" + Got(v));
+    const auto i = v.get<long long>();
+    if (i < lo || i > hi) Fail(PathOf(key), "must be between " + std::to_string(lo) + " and " + std::to_string(hi) + Got(v));
+    out = static_cast<int>(i);
+  }
+  void Unsigned(const std::string& key, std::uint64_t& out) {
+    if (!Has(key)) return;
+    const json& v = Raw(key);
+    if (!v.is_number_unsigned()) Fail(PathOf(key), "must be a non-negative integer" + Got(v));
+    out = v.get<std::uint64_t>();
+  }
+  void Bool(const std::string& key, bool& out) {
+    if (!Has(key)) return;
+    const json& v = Raw(key);
+    if (!v.is_boolean()) Fail(PathOf(key), "must be true or false" + Got(v));
+    out = v.get<bool>();
+  }
+  void String(const std::string& key, std::string& out, bool required = false) {
+    if (!Has(key)) {
+      if (required) Fail(PathOf(key), "is required");
+      return;
+    }
+    const json& v = Raw(key);
+    if (!v.is_string()) Fail(PathOf(key), "must be a string" + Got(v));
+    out = v.get<std::string>();
+  }
+  void OptionalString(const std::string& key, std::optional<std::string>& out) {
+    if (!Has(key)) return;
+    const json& v = Raw(key);
+    if (v.is_null()) { out.reset(); return; }
+    if (!v.is_string()) Fail(PathOf(key), "must be a string or null" + Got(v));
+    out = v.get<std::string>();
+  }
+  void OptionalInteger(const std::string& key, std::optional<int>& out, int lo, int hi) {
+    if (!Has(key)) return;
+    if (Raw(key).is_null()) { out.reset(); return; }
+    int v = 0;
+    Integer(key, v, lo, hi);
+    out = v;
+  }
+  void Finish() const {
+    for (const auto& [k, v] : j_.items()) {
+      if (!seen_.count(k)) Fail(PathOf(k), "unknown field");
+    }
+  }
+
+  const std::string& path() const { return path_; }
+  const std::string& source() const { return source_; }
+
+ private:
+  const json& j_;
+  std::string path_;
+  const std::string& source_;
+  std::set<std::string> seen_;
+};
+
+void ReadWheel(ObjectReader& r, WheelSpec& w, WheelLimits& lim) {
+  r.String("name", w.name, true);
+  double beta_deg = w.beta_rad * kDegPerRad;
+  double gamma_deg = w.gamma_rad * kDegPerRad;
+  r.Number("x_m", w.x_m, -100, 100, false, true);
+  r.Number("y_m", w.y_m, -100, 100, false, true);
+  r.Number("beta_deg", beta_deg, -360, 360);
+  r.Number("gamma_deg", gamma_deg, -89, 89, false, true);
+  r.Number("radius_m", w.radius_m, 0, 10, true, true);
+  r.Number("max_wheel_speed_rad_s", w.max_wheel_speed_rad_s, 0, 100000, true, true);
+  r.Number("max_accel_rad_s2", lim.max_accel_rad_s2, 0, 1e7, true);
+  w.beta_rad = beta_deg / kDegPerRad;
+  w.gamma_rad = gamma_deg / kDegPerRad;
+  r.Finish();
+}
+
+void Validate(const RobotConfig& c, const std::string& source) {
+  try {
+    ValidateLayout(c.wheels);
+  } catch (const LayoutError& e) {
+    // ValidateLayout's message starts with "wheels[i] (name): field: "; keep
+    // the part after the field, and build the JSON path.
+    std::string rule = e.what();
+    std::string path = "/wheels";
+    if (e.wheel_index >= 0) {
+      path += "/" + std::to_string(e.wheel_index) + "/" + e.field;
+      const std::string marker = e.field + ": ";
+      const auto pos = rule.find(marker);
+      if (pos != std::string::npos) rule = rule.substr(pos + marker.size());
+      rule += " (wheel \"" + c.wheels[static_cast<std::size_t>(e.wheel_index)].name + "\")";
+    } else if (rule.rfind("wheels: ", 0) == 0) {
+      rule = rule.substr(8);
+    }
+    throw ConfigError(source, path, rule);
+  }
+  if (c.server.port == c.server.ws_port) {
+    throw ConfigError(source, "/server/ws_port", "must differ from /server/port (both " + std::to_string(c.server.port) + ")");
+  }
+}
+
+}  // namespace
+
+RobotConfig ConfigFromJson(const json& j, const std::string& source) {
+  RobotConfig c;
+  ObjectReader top(j, "", source);
+  top.String("name", c.name);
+  top.String("description", c.description);
+  if (!top.Has("wheels")) top.Fail("/wheels", "is required");
+  const json& wheels = top.Raw("wheels");
+  if (!wheels.is_array()) top.Fail("/wheels", "must be an array of wheel objects" + Got(wheels));
+  if (wheels.size() < kMinWheels || wheels.size() > kMaxWheels) {
+    top.Fail("/wheels", "must list between " + std::to_string(kMinWheels) + " and " + std::to_string(kMaxWheels) +
+                            " wheels (got " + std::to_string(wheels.size()) + ")");
+  }
+  c.wheels.resize(wheels.size());
+  c.wheel_limits.resize(wheels.size());
+  for (std::size_t i = 0; i < wheels.size(); ++i) {
+    ObjectReader w(wheels[i], "/wheels/" + std::to_string(i), source);
+    ReadWheel(w, c.wheels[i], c.wheel_limits[i]);
+  }
+  if (top.Has("limits")) {
+    ObjectReader l(top.Raw("limits"), "/limits", source);
+    l.Number("stop_decel_rad_s2", c.limits.stop_decel_rad_s2, 0, 1e7, true);
+    l.Number("estop_decel_rad_s2", c.limits.estop_decel_rad_s2, 0, 1e7, true);
+    l.Number("watchdog_s", c.limits.watchdog_s, 0, 60, true);
+    l.Finish();
+  }
+  if (top.Has("loop")) {
+    ObjectReader l(top.Raw("loop"), "/loop", source);
+    l.Number("rate_hz", c.loop.rate_hz, 50, 5000);
+    if (l.Has("realtime")) {
+      ObjectReader rt(l.Raw("realtime"), "/loop/realtime", source);
+      rt.Bool("enabled", c.loop.realtime.enabled);
+      rt.Integer("priority", c.loop.realtime.priority, 1, 99);
+      rt.OptionalInteger("cpu", c.loop.realtime.cpu, 0, 1023);
+      rt.Finish();
+    }
+    l.Finish();
+  }
+  if (top.Has("drive")) {
+    ObjectReader d(top.Raw("drive"), "/drive", source);
+    d.String("kind", c.drive.kind);
+    if (c.drive.kind != "sim") d.Fail("/drive/kind", "must be \"sim\" (got \"" + c.drive.kind + "\")");
+    if (d.Has("sim")) {
+      ObjectReader s(d.Raw("sim"), "/drive/sim", source);
+      s.Number("time_constant_s", c.drive.sim.time_constant_s, 0, 10);
+      s.Number("max_accel_rad_s2", c.drive.sim.max_accel_rad_s2, 0, 1e7, true);
+      s.Integer("encoder_counts_per_rev", c.drive.sim.encoder_counts_per_rev, 0, 1 << 24);
+      s.Number("noise_rad_s", c.drive.sim.noise_rad_s, 0, 1000);
+      s.Unsigned("seed", c.drive.sim.seed);
+      s.Finish();
+    }
+    d.Finish();
+  }
+  if (top.Has("server")) {
+    ObjectReader s(top.Raw("server"), "/server", source);
+    s.String("bind", c.server.bind);
+    s.Integer("port", c.server.port, 0, 65535);
+    s.Integer("ws_port", c.server.ws_port, 0, 65535);
+    s.OptionalString("token", c.server.token);
+    if (c.server.token && c.server.token->empty()) s.Fail("/server/token", "must not be empty (use null for no token)");
+    s.Bool("allow_remote_without_token", c.server.allow_remote_without_token);
+    s.Bool("protect_reads", c.server.protect_reads);
+    s.String("web_root", c.server.web_root);
+    s.String("log_level", c.server.log_level);
+    static const std::set<std::string> kLevels{"trace", "debug", "info", "warn", "error", "critical", "off"};
+    if (!kLevels.count(c.server.log_level)) {
+      s.Fail("/server/log_level", "must be one of trace, debug, info, warn, error, critical, off (got \"" + c.server.log_level + "\")");
+    }
+    s.Finish();
+  }
+  if (top.Has("websocket")) {
+    ObjectReader w(top.Raw("websocket"), "/websocket", source);
+    w.Integer("max_clients", c.websocket.max_clients, 1, 10000);
+    w.Integer("max_message_bytes", c.websocket.max_message_bytes, 64, 16 << 20);
+    w.Number("idle_timeout_s", c.websocket.idle_timeout_s, 0, 3600, true);
+    w.Number("backlog_close_s", c.websocket.backlog_close_s, 0, 3600, true);
+    w.Finish();
+  }
+  top.Finish();
+  Validate(c, source);
+  return c;
+}
+
+RobotConfig LoadConfigFile(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError(path, "/", "cannot open the file for reading");
+  json j;
+  try {
+    j = json::parse(in);
+  } catch (const json::parse_error& e) {
+    throw ConfigError(path, "/", std::string("invalid JSON: ") + e.what());
+  }
+  return ConfigFromJson(j, path);
+}
+
+json ConfigToJson(const RobotConfig& c) {
+  json wheels = json::array();
+  for (std::size_t i = 0; i < c.wheels.size(); ++i) {
+    const WheelSpec& w = c.wheels[i];
+    wheels.push_back({{"name", w.name},
+                      {"x_m", w.x_m},
+                      {"y_m", w.y_m},
+                      {"beta_deg", w.beta_rad * kDegPerRad},
+                      {"gamma_deg", w.gamma_rad * kDegPerRad},
+                      {"radius_m", w.radius_m},
+                      {"max_wheel_speed_rad_s", w.max_wheel_speed_rad_s},
+                      {"max_accel_rad_s2", c.wheel_limits[i].max_accel_rad_s2}});
+  }
+  json rt = {{"enabled", c.loop.realtime.enabled}, {"priority", c.loop.realtime.priority}, {"cpu", nullptr}};
+  if (c.loop.realtime.cpu) rt["cpu"] = *c.loop.realtime.cpu;
+  return {
+      {"name", c.name},
+      {"description", c.description},
+      {"wheels", wheels},
+      {"limits",
+       {{"stop_decel_rad_s2", c.limits.stop_decel_rad_s2},
+        {"estop_decel_rad_s2", c.limits.estop_decel_rad_s2},
+        {"watchdog_s", c.limits.watchdog_s}}},
+      {"loop", {{"rate_hz", c.loop.rate_hz}, {"realtime", rt}}},
+      {"drive",
+       {{"kind", c.drive.kind},
+        {"sim",
+         {{"time_constant_s", c.drive.sim.time_constant_s},
+          {"max_accel_rad_s2", c.drive.sim.max_accel_rad_s2},
+          {"encoder_counts_per_rev", c.drive.sim.encoder_counts_per_rev},
+          {"noise_rad_s", c.drive.sim.noise_rad_s},
+          {"seed", c.drive.sim.seed}}}}},
+      // The token is a secret: the effective config says only whether one is set.
+      {"server",
+       {{"bind", c.server.bind},
+        {"port", c.server.port},
+        {"ws_port", c.server.ws_port},
+        {"token", c.server.token ? json("***") : json(nullptr)},
+        {"allow_remote_without_token", c.server.allow_remote_without_token},
+        {"protect_reads", c.server.protect_reads},
+        {"web_root", c.server.web_root},
+        {"log_level", c.server.log_level}}},
+      {"websocket",
+       {{"max_clients", c.websocket.max_clients},
+        {"max_message_bytes", c.websocket.max_message_bytes},
+        {"idle_timeout_s", c.websocket.idle_timeout_s},
+        {"backlog_close_s", c.websocket.backlog_close_s}}},
+  };
+}
+
+namespace {
+
+// First JSON path where a and b differ (a is the current, b the patched form), or "".
+std::string FirstDifference(const json& a, const json& b, const std::string& path) {
+  if (a.is_object() && b.is_object()) {
+    for (const auto& [k, v] : b.items()) {
+      if (!a.contains(k)) return path + "/" + k;
+      std::string d = FirstDifference(a.at(k), v, path + "/" + k);
+      if (!d.empty()) return d;
+    }
+    return "";
+  }
+  if (a.is_array() && b.is_array()) {
+    if (a.size() != b.size()) return path;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      std::string d = FirstDifference(a[i], b[i], path + "/" + std::to_string(i));
+      if (!d.empty()) return d;
+    }
+    return "";
+  }
+  if (a.is_number() && b.is_number()) return a.get<double>() == b.get<double>() ? "" : path;
+  return a == b ? "" : path;
+}
+
+}  // namespace
+
+RobotConfig ApplyConfigPatch(const RobotConfig& current, const json& patch, std::string* changed_start_only) {
+  const std::string source = "patch";
+  if (!patch.is_object()) throw ConfigError(source, "/", "must be a JSON object" + Got(patch));
+  json base = ConfigToJson(current);
+  json merged = base;
+  // The token is never echoed, so keep the real one unless the patch names it.
+  merged["server"]["token"] = current.server.token ? json(*current.server.token) : json(nullptr);
+  for (const auto& [k, v] : patch.items()) {
+    if (k == "wheels") {
+      if (!v.is_array()) throw ConfigError(source, "/wheels", "must be an array of wheel objects" + Got(v));
+      if (v.size() != current.wheels.size()) {
+        throw ConfigError(source, "/wheels",
+                          "must list all " + std::to_string(current.wheels.size()) + " wheels, in config order (got " +
+                              std::to_string(v.size()) + ")");
+      }
+      for (std::size_t i = 0; i < v.size(); ++i) {
+        if (!v[i].is_object()) throw ConfigError(source, "/wheels/" + std::to_string(i), "must be an object" + Got(v[i]));
+        merged["wheels"][i].merge_patch(v[i]);
+      }
+    } else if (merged.contains(k) && merged[k].is_object() && v.is_object()) {
+      merged[k].merge_patch(v);
+    } else {
+      merged[k] = v;
+    }
+  }
+  RobotConfig next = ConfigFromJson(merged, source);
+  if (changed_start_only) {
+    changed_start_only->clear();
+    json live_base = ConfigToJson(next);
+    // Only the per-wheel limits and /limits apply live; compare everything else.
+    json a = base, b = live_base;
+    for (auto* j : {&a, &b}) {
+      for (auto& w : (*j)["wheels"]) {
+        w.erase("max_wheel_speed_rad_s");
+        w.erase("max_accel_rad_s2");
+      }
+      j->erase("limits");
+      j->erase("description");
+      (*j)["server"].erase("token");
+    }
+    *changed_start_only = FirstDifference(a, b, "");
+    if (changed_start_only->empty() && next.server.token != current.server.token) *changed_start_only = "/server/token";
+  }
+  return next;
+}
+
+}  // namespace mecanumd

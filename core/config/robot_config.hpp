@@ -1,0 +1,90 @@
+#pragma once
+// The robot's configuration: geometry, limits, loop, drive and server settings.
+// Plain values; parsing and validation live in config_json.{hpp,cpp}.
+
+#include "core/kinematics/types.hpp"
+#include "core/kinematics/wheel_geometry.hpp"
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace mecanumd {
+
+/// Per-wheel settings beyond geometry: the acceleration limit (live-changeable).
+struct WheelLimits {
+  double max_accel_rad_s2{50.0};  ///< magnitude of the per-wheel acceleration limit
+  bool operator==(const WheelLimits&) const = default;
+};
+
+/// Limits that may change while the loop runs (PATCH /api/v1/config).
+struct MotionLimits {
+  double stop_decel_rad_s2{100.0};   ///< per-wheel deceleration for stop / watchdog
+  double estop_decel_rad_s2{400.0};  ///< per-wheel deceleration for e-stop and faults' ramp
+  double watchdog_s{0.5};            ///< a motion command holds this long (> 0)
+  bool operator==(const MotionLimits&) const = default;
+};
+
+struct RealtimeSettings {
+  bool enabled{true};           ///< try SCHED_FIFO + mlockall; falls back with a warning
+  int priority{80};             ///< SCHED_FIFO priority, 1..99
+  std::optional<int> cpu;       ///< pin the loop thread to this CPU
+  bool operator==(const RealtimeSettings&) const = default;
+};
+
+struct LoopSettings {
+  double rate_hz{1000.0};  ///< 50..5000
+  RealtimeSettings realtime;
+  bool operator==(const LoopSettings&) const = default;
+};
+
+struct SimDriveSettings {
+  double time_constant_s{0.02};          ///< first-order velocity response
+  double max_accel_rad_s2{400.0};        ///< motor's own acceleration ceiling
+  int encoder_counts_per_rev{0};         ///< 0: no quantization
+  double noise_rad_s{0.0};               ///< std-dev of speed noise
+  std::uint64_t seed{1};
+  bool operator==(const SimDriveSettings&) const = default;
+};
+
+struct DriveSettings {
+  std::string kind{"sim"};  ///< "sim" (later "socketcan")
+  SimDriveSettings sim;
+  bool operator==(const DriveSettings&) const = default;
+};
+
+struct ServerSettings {
+  std::string bind{"127.0.0.1"};
+  int port{8080};
+  int ws_port{8081};
+  std::optional<std::string> token;        ///< API token; MECANUMD_TOKEN overrides
+  bool allow_remote_without_token{false};  ///< permits a non-loopback bind without a token
+  bool protect_reads{false};               ///< token also needed for GET
+  std::string web_root{"web"};
+  std::string log_level{"info"};
+  bool operator==(const ServerSettings&) const = default;
+};
+
+struct WebSocketSettings {
+  int max_clients{32};
+  int max_message_bytes{65536};
+  double idle_timeout_s{30.0};
+  double backlog_close_s{5.0};  ///< a client backed up this long is closed
+  bool operator==(const WebSocketSettings&) const = default;
+};
+
+struct RobotConfig {
+  std::string name;
+  std::string description;
+  std::vector<WheelSpec> wheels;
+  std::vector<WheelLimits> wheel_limits;  ///< same order and size as wheels
+  MotionLimits limits;
+  LoopSettings loop;
+  DriveSettings drive;
+  ServerSettings server;
+  WebSocketSettings websocket;
+  bool operator==(const RobotConfig&) const = default;
+};
+
+}  // namespace mecanumd

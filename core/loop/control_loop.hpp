@@ -1,0 +1,84 @@
+#pragma once
+// The fixed-rate control loop: the only owner of the drive, the kinematics
+// state and the odometry. Other threads talk to it only through the lock-free
+// command queue (in) and the telemetry seqlock and event ring (out).
+//
+// Two ways to run it:
+//  - stepping mode (tests): call Start() then Step(dt_s) N times from one thread;
+//    no real time, exact and deterministic;
+//  - real-time mode: Start() then RunThread(); the loop thread sleeps to absolute
+//    deadlines (clock_nanosleep TIMER_ABSTIME) at loop.rate_hz.
+
+#include "core/config/robot_config.hpp"
+#include "core/drive/drive.hpp"
+#include "core/kinematics/kinematics.hpp"
+#include "core/loop/command.hpp"
+#include "core/loop/telemetry.hpp"
+
+#include <chrono>
+#include <memory>
+#include <optional>
+#include <string>
+
+namespace mecanumd {
+
+/// What the real-time setup obtained (filled before the loop starts).
+struct RealtimeReport {
+  bool sched_fifo{false};
+  bool memory_locked{false};
+  bool cpu_pinned{false};
+  std::string warning;  ///< empty when everything asked for was granted
+};
+
+class ControlLoop {
+ public:
+  /// Builds the kinematics from a validated config (throws LayoutError on a
+  /// bad layout). Takes ownership of the drive. Not RT.
+  ControlLoop(const RobotConfig& config, std::unique_ptr<Drive> drive);
+  ~ControlLoop();
+  ControlLoop(const ControlLoop&) = delete;
+  ControlLoop& operator=(const ControlLoop&) = delete;
+
+  // ---- any thread, lock-free, never blocks the loop ----
+
+  /// Enqueues a command for the next cycle. Returns false if the bounded
+  /// queue is full (the caller reports 503; nothing is dropped silently).
+  [[nodiscard]] bool TrySubmit(const Command& command);
+
+  /// The newest telemetry snapshot (retries while the loop is mid-write;
+  /// the loop itself never waits for readers).
+  [[nodiscard]] Telemetry ReadTelemetry() const;
+
+  /// Pops the oldest loop event, for the single logging consumer.
+  [[nodiscard]] std::optional<LoopEvent> TryPopEvent();
+
+  /// Immutable geometry (safe from any thread).
+  [[nodiscard]] const ChassisKinematics& kinematics() const;
+  [[nodiscard]] std::string_view backend_kind() const;
+  [[nodiscard]] bool running() const;
+
+  // ---- control of the lifecycle (one non-RT thread) ----
+
+  /// Starts the drive (throws std::runtime_error if it cannot). Required
+  /// before Step() or RunThread().
+  void Start();
+
+  /// Stepping mode: one cycle with a fixed dt and simulated time. Same code
+  /// path as the thread's cycle. Must not be mixed with RunThread().
+  void Step(double dt_s);
+
+  /// Real-time mode: starts the loop thread with the configured rate and
+  /// real-time settings; returns what was obtained.
+  RealtimeReport RunThread();
+
+  /// Ramps the wheels to zero (estop deceleration), stops the thread, then
+  /// tells the drive to stop and waits for its confirmation or `timeout`.
+  /// Returns true if the drive confirmed.
+  bool Shutdown(std::chrono::milliseconds timeout = std::chrono::milliseconds(500));
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace mecanumd

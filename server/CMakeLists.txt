@@ -1,0 +1,1 @@
+# The HTTP and WebSocket edge; filled by the REST and WebSocket work.

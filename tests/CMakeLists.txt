@@ -1,0 +1,7 @@
+include(GoogleTest)
+# Each area of the tree has its own tests folder mirroring it.
+foreach(dir core/kinematics core/config core/loop server)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()
