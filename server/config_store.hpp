@@ -1,0 +1,43 @@
+#pragma once
+// The server's view of the effective config: the config as loaded plus live
+// patches, with kinematics built from it for the pure endpoints. Guarded by a
+// mutex on the server side only; the loop gets changes as a kSetLimits command.
+
+#include "core/config/robot_config.hpp"
+#include "core/kinematics/kinematics.hpp"
+#include "core/loop/command.hpp"
+#include "server/api_error.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <memory>
+#include <mutex>
+#include <variant>
+
+namespace mecanumd {
+class ControlLoop;
+}
+
+namespace mecanumd::server {
+
+class ConfigStore {
+ public:
+  explicit ConfigStore(RobotConfig config);
+
+  [[nodiscard]] RobotConfig config() const;
+  /// Kinematics with the current (possibly patched) speed limits.
+  [[nodiscard]] std::shared_ptr<const ChassisKinematics> kinematics() const;
+  [[nodiscard]] LiveLimits live_limits() const;
+
+  /// Validates a partial config; 400 for invalid values, 409 naming the field
+  /// for start-only fields; on success submits kSetLimits to the loop and
+  /// returns the new effective config JSON. Nothing changes on error.
+  [[nodiscard]] std::variant<nlohmann::json, ApiError> Patch(const nlohmann::json& patch, ControlLoop& loop);
+
+ private:
+  mutable std::mutex mutex_;
+  RobotConfig config_;
+  std::shared_ptr<const ChassisKinematics> kinematics_;
+};
+
+}  // namespace mecanumd::server

@@ -1,0 +1,117 @@
+#include "server/telemetry_json.hpp"
+
+namespace mecanumd::server {
+
+using nlohmann::json;
+
+std::string_view ModeName(Mode m) {
+  switch (m) {
+    case Mode::kIdle: return "idle";
+    case Mode::kMoving: return "moving";
+    case Mode::kStopping: return "stopping";
+    case Mode::kEStop: return "estop";
+    case Mode::kFault: return "fault";
+  }
+  return "idle";
+}
+
+std::string_view ReasonName(Reason r) {
+  switch (r) {
+    case Reason::kNone: return "";
+    case Reason::kStopRequested: return "stop_requested";
+    case Reason::kWatchdogExpired: return "watchdog_expired";
+    case Reason::kEStopLatched: return "estop_latched";
+    case Reason::kEStopCleared: return "estop_cleared";
+    case Reason::kDriveFault: return "drive_fault";
+    case Reason::kCommanderDisconnected: return "commander_disconnected";
+    case Reason::kShutdown: return "shutdown";
+  }
+  return "";
+}
+
+std::string_view DriveFaultName(DriveFault f) {
+  switch (f) {
+    case DriveFault::kNone: return "";
+    case DriveFault::kStalled: return "stalled";
+    case DriveFault::kEncoderFrozen: return "encoder_frozen";
+    case DriveFault::kDriveError: return "drive_error";
+    case DriveFault::kCommTimeout: return "comm_timeout";
+  }
+  return "";
+}
+
+std::string_view LoopEventName(LoopEventKind k) {
+  switch (k) {
+    case LoopEventKind::kOverrun: return "overrun";
+    case LoopEventKind::kWatchdogFired: return "watchdog_fired";
+    case LoopEventKind::kDriveFault: return "drive_fault";
+    case LoopEventKind::kEStopLatched: return "estop_latched";
+    case LoopEventKind::kEStopCleared: return "estop_cleared";
+    case LoopEventKind::kFaultCleared: return "fault_cleared";
+    case LoopEventKind::kCommandRejected: return "command_rejected";
+    case LoopEventKind::kCommanderLost: return "commander_lost";
+  }
+  return "";
+}
+
+json TwistToJson(const BodyTwist& t) { return {{"vx", t.vx_m_s}, {"vy", t.vy_m_s}, {"wz", t.wz_rad_s}}; }
+
+namespace {
+json NullableString(std::string_view s) { return s.empty() ? json(nullptr) : json(std::string(s)); }
+json Latency(const LatencySummary& l) { return {{"p50", l.p50_us}, {"p99", l.p99_us}, {"max", l.max_us}}; }
+}  // namespace
+
+json TelemetryToJson(const Telemetry& t, const ChassisKinematics& kin, std::string_view backend_kind) {
+  json wheels = json::array();
+  for (std::size_t i = 0; i < t.wheel_count && i < kin.wheel_count(); ++i) {
+    const WheelTelemetry& w = t.wheels[i];
+    wheels.push_back({{"name", kin.wheels()[i].name},
+                      {"command_rad_s", w.command_rad_s},
+                      {"measured_rad_s", w.measured_rad_s},
+                      {"position_rad", w.position_rad},
+                      {"limit_rad_s", w.limit_rad_s},
+                      {"fault", NullableString(DriveFaultName(w.fault))}});
+  }
+  const char* kind = t.command_kind == ActiveCommand::kTwist    ? "twist"
+                     : t.command_kind == ActiveCommand::kWheels ? "wheels"
+                                                                : "none";
+  json histogram = json::array();
+  for (std::size_t b = 0; b < kLatencyBuckets; ++b) {
+    const double le = kLatencyBucketUpperUs[b];
+    histogram.push_back({{"le_us", b + 1 == kLatencyBuckets ? json(nullptr) : json(le)}, {"count", t.loop.latency_histogram[b]}});
+  }
+  return {
+      {"seq", t.seq},
+      {"time_s", t.time_s},
+      {"mode", ModeName(t.mode)},
+      {"reason", NullableString(ReasonName(t.reason))},
+      {"estop", t.estop},
+      {"command",
+       {{"kind", kind},
+        {"frame", t.command_frame == Frame::kWorld ? "world" : "body"},
+        {"twist", {{"vx", t.command_twist[1]}, {"vy", t.command_twist[2]}, {"wz", t.command_twist[0]}}},
+        {"age_s", t.command_age_s}}},
+      {"twist", TwistToJson(t.twist)},
+      {"saturation",
+       {{"scale", t.saturation_scale},
+        {"limiting_wheel",
+         t.limiting_wheel >= 0 && static_cast<std::size_t>(t.limiting_wheel) < kin.wheel_count()
+             ? json(kin.wheels()[static_cast<std::size_t>(t.limiting_wheel)].name)
+             : json(nullptr)}}},
+      {"wheels", wheels},
+      {"measured_twist", TwistToJson(t.measured_twist)},
+      {"pose", {{"x", t.pose.x_m}, {"y", t.pose.y_m}, {"theta", t.pose.theta_rad}}},
+      {"loop",
+       {{"rate_hz", t.loop.rate_hz},
+        {"cycles", t.loop.cycles},
+        {"overruns", t.loop.overruns},
+        {"realtime", t.loop.realtime},
+        {"latency_us", Latency(t.loop.latency_window)},
+        {"latency_total_us", Latency(t.loop.latency_total)},
+        {"latency_histogram_us", histogram},
+        {"compute_us", {{"last", t.loop.compute_us_last}, {"max", t.loop.compute_us_max}}}}},
+      {"backend", {{"kind", std::string(backend_kind)}, {"ok", t.backend_ok}}},
+  };
+}
+
+}  // namespace mecanumd::server
