@@ -34,6 +34,10 @@ class ConfigStore {
   /// returns the new effective config JSON. Nothing changes on error.
   [[nodiscard]] std::variant<nlohmann::json, ApiError> Patch(const nlohmann::json& patch, ControlLoop& loop);
 
+  /// Records the ports actually bound (after --port 0 / --ws-port 0), so the
+  /// effective config reports them. Called once at start-up.
+  void SetBoundPorts(int http_port, int ws_port);
+
  private:
   mutable std::mutex mutex_;
   RobotConfig config_;

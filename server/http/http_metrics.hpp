@@ -1,0 +1,34 @@
+#pragma once
+// Request counts for /metrics, by route pattern (never the raw path, so the
+// number of series stays bounded), method and status. Any thread.
+
+#include <cstdint>
+#include <map>
+#include <mutex>
+#include <string>
+#include <string_view>
+#include <tuple>
+#include <vector>
+
+namespace mecanumd::server {
+
+class HttpMetrics {
+ public:
+  struct Row {
+    std::string route;
+    std::string method;
+    int status{0};
+    std::uint64_t count{0};
+  };
+
+  /// Counts one answered request. Methods other than the standard ones count as "other".
+  void Count(std::string_view route, std::string_view method, int status);
+  /// Every series, sorted by route, method, status.
+  [[nodiscard]] std::vector<Row> Snapshot() const;
+
+ private:
+  mutable std::mutex mutex_;
+  std::map<std::tuple<std::string, std::string, int>, std::uint64_t, std::less<>> counts_;
+};
+
+}  // namespace mecanumd::server

@@ -1,0 +1,35 @@
+// Motion and safety: POST /api/v1/cmd/{twist,wheels,stop}, POST/DELETE
+// /api/v1/estop, POST /api/v1/faults/clear, POST /api/v1/odometry/reset.
+// All go through CommandService, the same path as the WebSocket.
+
+#include "server/http/routes.hpp"
+#include "server/request_json.hpp"
+
+namespace mecanumd::server {
+
+void RegisterCommandRoutes(Router& router, const RouteContext& ctx) {
+  router.Post("/api/v1/cmd/twist", BodyRule::kRequired, [&ctx](const HttpRequest& req, httplib::Response& res) {
+    Reply(res, ctx.commands.Twist(req.body, kRestSource));
+  });
+  router.Post("/api/v1/cmd/wheels", BodyRule::kRequired, [&ctx](const HttpRequest& req, httplib::Response& res) {
+    Reply(res, ctx.commands.Wheels(req.body, kRestSource));
+  });
+  router.Post("/api/v1/cmd/stop", BodyRule::kOptional, [&ctx](const HttpRequest& req, httplib::Response& res) {
+    RequireNoFields(req.body);
+    Reply(res, ctx.commands.Stop(kRestSource));
+  });
+  router.Post("/api/v1/estop", BodyRule::kOptional, [&ctx](const HttpRequest& req, httplib::Response& res) {
+    RequireNoFields(req.body);
+    Reply(res, ctx.commands.EStop(kRestSource));
+  });
+  router.Delete("/api/v1/estop", [&ctx](const HttpRequest&, httplib::Response& res) { Reply(res, ctx.commands.EStopClear(kRestSource)); });
+  router.Post("/api/v1/faults/clear", BodyRule::kOptional, [&ctx](const HttpRequest& req, httplib::Response& res) {
+    RequireNoFields(req.body);
+    Reply(res, ctx.commands.FaultsClear(kRestSource));
+  });
+  router.Post("/api/v1/odometry/reset", BodyRule::kOptional, [&ctx](const HttpRequest& req, httplib::Response& res) {
+    Reply(res, ctx.commands.OdometryReset(req.body, kRestSource));
+  });
+}
+
+}  // namespace mecanumd::server

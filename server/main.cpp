@@ -1,0 +1,149 @@
+// mecanumd: the control loop on its drive, behind the REST and WebSocket API.
+// Start-up order: config -> drive -> loop thread -> event logger -> servers;
+// shutdown on SIGINT/SIGTERM in reverse, the loop last (it ramps the wheels
+// to zero and stops the drive).
+
+#include "core/config/config_json.hpp"
+#include "core/drive/drive_factory.hpp"
+#include "core/loop/control_loop.hpp"
+#include "core/loop/event_logger.hpp"
+#include "server/command_service.hpp"
+#include "server/config_store.hpp"
+#include "server/http/http_server.hpp"
+#include "server/options.hpp"
+#if MECANUMD_HAVE_WS
+#include "server/ws/ws_server.hpp"
+#endif
+
+#include <spdlog/spdlog.h>
+
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <pthread.h>
+#include <thread>
+
+namespace {
+
+using namespace mecanumd;
+using namespace mecanumd::server;
+
+// Every thread started after this inherits the mask, so SIGINT/SIGTERM reach
+// only the main thread's sigwait, never a loop or server thread.
+sigset_t BlockShutdownSignals() {
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &set, nullptr);
+  return set;
+}
+
+std::string HostForLog(const std::string& address) { return address.find(':') != std::string::npos ? "[" + address + "]" : address; }
+
+int Serve(const RobotConfig& config, const sigset_t& signals) {
+  ControlLoop loop(config, MakeDrive(config));
+  loop.Start();
+  const RealtimeReport realtime = loop.RunThread();
+  if (!realtime.warning.empty()) spdlog::warn("real-time: {}", realtime.warning);
+  EventLogger events(loop);
+
+  ConfigStore store(config);
+  CommandService commands(loop, store);
+  int exit_code = 0;
+  try {
+    HttpServerOptions http_options;
+    http_options.bind = config.server.bind;
+    http_options.port = config.server.port;
+    http_options.ws_port = config.server.ws_port;
+    http_options.token = config.server.token;
+    http_options.protect_reads = config.server.protect_reads;
+    http_options.web_root = config.server.web_root;
+#if MECANUMD_HAVE_WS
+    WsServerOptions ws_options;
+    ws_options.bind = config.server.bind;
+    ws_options.port = config.server.ws_port;
+    ws_options.token = config.server.token;
+    ws_options.limits = config.websocket;
+    WsServer ws(ws_options, loop, commands, store);
+    http_options.ws_stats = [&ws] { return ws.stats(); };
+#endif
+    HttpServer http(http_options, loop, commands, store);
+    http.Bind();
+    int ws_port = 0;
+#if MECANUMD_HAVE_WS
+    ws.Start();
+    ws_port = ws.port();
+#else
+    spdlog::warn("built without the WebSocket server; ws= in the next line is 0");
+#endif
+    http.SetWsPort(ws_port);
+    store.SetBoundPorts(http.port(), ws_port);
+    std::thread http_thread([&http] { http.Run(); });
+    spdlog::info("listening http={}:{} ws={}:{} backend={} config={}", HostForLog(config.server.bind), http.port(),
+                 HostForLog(config.server.bind), ws_port, loop.backend_kind(), config.name);
+    if (!config.server.token) spdlog::info("no API token set: commands are open to anyone who can reach the port");
+
+    int signal_number = 0;
+    sigwait(&signals, &signal_number);
+    spdlog::info("received {}, shutting down", strsignal(signal_number));
+    http.Stop();
+    http_thread.join();
+#if MECANUMD_HAVE_WS
+    ws.Stop();
+#endif
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    std::fprintf(stderr, "mecanumd: %s\n", e.what());
+    exit_code = 1;
+  }
+  if (!loop.Shutdown()) spdlog::warn("the drive did not confirm the stop in time");
+  events.Stop();
+  spdlog::info("stopped");
+  return exit_code;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options options;
+  try {
+    options = ParseOptions(std::vector<std::string>(argv + 1, argv + argc));
+  } catch (const OptionsError& e) {
+    std::fprintf(stderr, "mecanumd: %s\n", e.what());
+    return 2;
+  }
+  if (options.help) {
+    std::fputs(Usage().c_str(), stdout);
+    return 0;
+  }
+  if (options.version) {
+    std::printf("mecanumd %s\n", MECANUMD_VERSION);
+    return 0;
+  }
+
+  RobotConfig config;
+  try {
+    config = LoadConfigFile(options.config_path);
+    const char* env_token = std::getenv(kTokenEnvVar);
+    config = ApplyOptions(std::move(config), options, env_token ? std::optional<std::string>(env_token) : std::nullopt);
+  } catch (const ConfigError& e) {
+    std::fprintf(stderr, "mecanumd: %s\n", e.what());
+    return 1;
+  } catch (const OptionsError& e) {
+    std::fprintf(stderr, "mecanumd: %s\n", e.what());
+    return 2;
+  }
+  spdlog::set_level(spdlog::level::from_str(config.server.log_level));
+  spdlog::flush_on(spdlog::level::info);
+
+  const sigset_t signals = BlockShutdownSignals();
+  try {
+    return Serve(config, signals);
+  } catch (const std::exception& e) {
+    // Drive or loop start-up failed before anything was served.
+    std::fprintf(stderr, "mecanumd: %s\n", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,113 @@
+#include "server/options.hpp"
+
+#include <arpa/inet.h>
+
+#include <array>
+#include <charconv>
+
+namespace mecanumd::server {
+
+namespace {
+
+int ParsePort(const std::string& flag, const std::string& text) {
+  int value = -1;
+  const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (text.empty() || ec != std::errc() || ptr != text.data() + text.size() || value < 0 || value > 65535) {
+    throw OptionsError(flag + ": must be a port number between 0 and 65535 (got \"" + text + "\")");
+  }
+  return value;
+}
+
+std::string ParseLogLevel(const std::string& text) {
+  static constexpr std::array<const char*, 7> kLevels{"trace", "debug", "info", "warn", "error", "critical", "off"};
+  for (const char* level : kLevels) {
+    if (text == level) return text;
+  }
+  throw OptionsError("--log-level: must be one of trace, debug, info, warn, error, critical, off (got \"" + text + "\")");
+}
+
+std::string ParseAddress(const std::string& text) {
+  in_addr v4{};
+  in6_addr v6{};
+  if (text == "localhost" || inet_pton(AF_INET, text.c_str(), &v4) == 1 || inet_pton(AF_INET6, text.c_str(), &v6) == 1) return text;
+  throw OptionsError("--bind: must be an IPv4 or IPv6 address, or localhost (got \"" + text + "\")");
+}
+
+}  // namespace
+
+std::string Usage() {
+  return "usage: mecanumd [--config FILE] [--bind ADDR] [--port N] [--ws-port N] [--log-level LEVEL]\n"
+         "                [--allow-remote-without-token]\n"
+         "\n"
+         "  --config FILE     robot config (default config/paper_mecanum.json: simulated drive)\n"
+         "  --bind ADDR       listen address for HTTP and WebSocket (default 127.0.0.1)\n"
+         "  --port N          HTTP port (default 8080; 0 picks a free port)\n"
+         "  --ws-port N       WebSocket port (default 8081; 0 picks a free port)\n"
+         "  --log-level L     trace, debug (logs every request), info, warn, error, critical, off\n"
+         "  --allow-remote-without-token\n"
+         "                    permit a non-loopback --bind without an API token\n"
+         "  --help, --version\n"
+         "\n"
+         "The API token is read from the config (server.token) or the environment\n"
+         "variable MECANUMD_TOKEN (which wins). Flags override the config file.\n"
+         "The start-up line \"listening http=ADDR:PORT ws=ADDR:PORT\" gives the bound ports.\n";
+}
+
+Options ParseOptions(const std::vector<std::string>& args) {
+  Options o;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    std::string flag = args[i];
+    std::optional<std::string> inline_value;
+    if (const auto eq = flag.find('='); flag.rfind("--", 0) == 0 && eq != std::string::npos) {
+      inline_value = flag.substr(eq + 1);
+      flag = flag.substr(0, eq);
+    }
+    const auto value = [&]() -> std::string {
+      if (inline_value) return *inline_value;
+      if (i + 1 >= args.size()) throw OptionsError(flag + ": needs a value");
+      return args[++i];
+    };
+    const auto no_value = [&] {
+      if (inline_value) throw OptionsError(flag + ": takes no value");
+    };
+    if (flag == "--config") o.config_path = value();
+    else if (flag == "--bind") o.bind = ParseAddress(value());
+    else if (flag == "--port") o.port = ParsePort(flag, value());
+    else if (flag == "--ws-port") o.ws_port = ParsePort(flag, value());
+    else if (flag == "--log-level") o.log_level = ParseLogLevel(value());
+    else if (flag == "--allow-remote-without-token") { no_value(); o.allow_remote_without_token = true; }
+    else if (flag == "--help" || flag == "-h") { no_value(); o.help = true; }
+    else if (flag == "--version") { no_value(); o.version = true; }
+    else throw OptionsError("unknown option \"" + flag + "\" (see --help)");
+    if (o.config_path.empty()) throw OptionsError("--config: must not be empty");
+  }
+  return o;
+}
+
+bool IsLoopback(const std::string& address) {
+  if (address == "localhost" || address == "::1") return true;
+  in_addr v4{};
+  if (inet_pton(AF_INET, address.c_str(), &v4) == 1) return (ntohl(v4.s_addr) >> 24) == 127;
+  return false;
+}
+
+RobotConfig ApplyOptions(RobotConfig config, const Options& o, const std::optional<std::string>& env_token) {
+  if (o.bind) config.server.bind = *o.bind;
+  if (o.port) config.server.port = *o.port;
+  if (o.ws_port) config.server.ws_port = *o.ws_port;
+  if (o.log_level) config.server.log_level = *o.log_level;
+  if (o.allow_remote_without_token) config.server.allow_remote_without_token = true;
+  if (env_token && !env_token->empty()) config.server.token = *env_token;
+
+  if (config.server.port != 0 && config.server.port == config.server.ws_port) {
+    throw OptionsError("the HTTP and WebSocket ports must differ (both " + std::to_string(config.server.port) + "); see --port and --ws-port");
+  }
+  if (!IsLoopback(config.server.bind) && !config.server.token && !config.server.allow_remote_without_token) {
+    throw OptionsError("refusing to listen on " + config.server.bind +
+                       " without an API token: anyone on the network could drive the robot. Set MECANUMD_TOKEN "
+                       "(or server.token), or pass --allow-remote-without-token");
+  }
+  return config;
+}
+
+}  // namespace mecanumd::server
