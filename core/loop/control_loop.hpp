@@ -16,9 +16,12 @@
 #include "core/loop/telemetry.hpp"
 
 #include <chrono>
+#include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 
 namespace mecanumd {
 
@@ -29,6 +32,12 @@ struct RealtimeReport {
   bool cpu_pinned{false};
   std::string warning;  ///< empty when everything asked for was granted
 };
+
+/// Capacity of the command queue (TrySubmit returns false beyond it).
+inline constexpr std::size_t kCommandQueueCapacity = 64;
+/// Allowed loop.rate_hz.
+inline constexpr double kMinRateHz = 50.0;
+inline constexpr double kMaxRateHz = 5000.0;
 
 class ControlLoop {
  public:
@@ -55,7 +64,12 @@ class ControlLoop {
   /// Immutable geometry (safe from any thread).
   [[nodiscard]] const ChassisKinematics& kinematics() const;
   [[nodiscard]] std::string_view backend_kind() const;
+  /// True between Start() and the end of Shutdown().
   [[nodiscard]] bool running() const;
+  /// The configured loop.rate_hz.
+  [[nodiscard]] double rate_hz() const;
+  /// Loop events lost because the event ring was full (also in telemetry).
+  [[nodiscard]] std::uint64_t dropped_events() const;
 
   // ---- control of the lifecycle (one non-RT thread) ----
 
@@ -74,7 +88,14 @@ class ControlLoop {
   /// Ramps the wheels to zero (estop deceleration), stops the thread, then
   /// tells the drive to stop and waits for its confirmation or `timeout`.
   /// Returns true if the drive confirmed.
+  /// In stepping mode the same ramp runs inline at the nominal period.
+  /// Idempotent (a second call returns the first result).
   bool Shutdown(std::chrono::milliseconds timeout = std::chrono::milliseconds(500));
+
+  /// Tests only: `hook(context)` runs on the loop thread after its real-time
+  /// setup and before its first cycle (e.g. to flag the thread for an
+  /// allocation counter). Call before RunThread().
+  void SetLoopThreadHookForTesting(void (*hook)(void* context), void* context);
 
  private:
   struct Impl;

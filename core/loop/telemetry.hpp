@@ -52,6 +52,7 @@ struct LoopStats {
   std::array<std::uint64_t, kLatencyBuckets> latency_histogram{};  ///< since start
   double compute_us_last{0.0};     ///< compute time of the last cycle
   double compute_us_max{0.0};      ///< since start
+  std::uint64_t events_dropped{0}; ///< loop events lost because the event ring was full
 };
 
 struct WheelTelemetry {
@@ -88,6 +89,10 @@ struct Telemetry {
   LoopStats loop;
   bool backend_ok{true};
   std::uint64_t rejected_commands{0};  ///< motion commands refused (e-stop / fault)
+  /// The latched drive fault (mode kFault): the first faulty wheel (-1 when
+  /// the drive reported a fault status without naming a wheel) and its fault.
+  std::int8_t fault_wheel{-1};
+  DriveFault fault{DriveFault::kNone};
 };
 
 /// Events the loop reports; logged by a non-real-time thread.

@@ -1,0 +1,161 @@
+#include "core/drive/sim_drive.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+namespace mecanumd {
+namespace {
+
+// splitmix64 (Steele, Lea, Flood 2014): tiny, seedable, no allocation.
+std::uint64_t SplitMix64(std::uint64_t& state) {
+  std::uint64_t z = (state += 0x9E3779B97F4A7C15ULL);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  return z ^ (z >> 31);
+}
+
+double UniformOpen01(std::uint64_t& state) {
+  // 53 random bits, shifted away from 0 so log() is finite.
+  return (static_cast<double>(SplitMix64(state) >> 11) + 0.5) * (1.0 / 9007199254740992.0);
+}
+
+}  // namespace
+
+SimDrive::SimDrive(const SimDriveSettings& settings, std::size_t wheel_count, SimFaultSettings faults)
+    : settings_(settings), fault_settings_(faults), wheel_count_(wheel_count), rng_state_(settings.seed) {
+  if (wheel_count < 1 || wheel_count > kMaxWheels) {
+    throw std::invalid_argument("SimDrive: wheel count must be between 1 and " + std::to_string(kMaxWheels) +
+                                " (got " + std::to_string(wheel_count) + ")");
+  }
+  if (!(settings.time_constant_s >= 0.0) || !(settings.max_accel_rad_s2 > 0.0) || !(settings.noise_rad_s >= 0.0) ||
+      settings.encoder_counts_per_rev < 0) {
+    throw std::invalid_argument(
+        "SimDrive: time_constant_s >= 0, max_accel_rad_s2 > 0, noise_rad_s >= 0 and encoder_counts_per_rev >= 0 "
+        "are required");
+  }
+  if (settings.encoder_counts_per_rev > 0) {
+    encoder_step_rad_ = 2.0 * std::numbers::pi / settings.encoder_counts_per_rev;
+  }
+  for (std::size_t i = 0; i < kMaxWheels; ++i) {
+    injected_[i].store(DriveFault::kNone, std::memory_order_relaxed);
+    persistent_[i].store(false, std::memory_order_relaxed);
+  }
+}
+
+void SimDrive::Start() {
+  command_rad_s_.fill(0.0);
+  active_.store(true, std::memory_order_release);
+}
+
+DriveStatus SimDrive::Write(const WheelVector& command_rad_s, double /*time_s*/, double /*period_s*/) {
+  if (!active_.load(std::memory_order_acquire)) return DriveStatus::kInactive;
+  const auto n = std::min<std::size_t>(wheel_count_, static_cast<std::size_t>(command_rad_s.size()));
+  for (std::size_t i = 0; i < n; ++i) command_rad_s_[i] = command_rad_s[static_cast<Eigen::Index>(i)];
+  return AnyReportedFault() ? DriveStatus::kFault : DriveStatus::kOk;
+}
+
+DriveStatus SimDrive::Read(DriveFeedback& feedback, double /*time_s*/, double period_s) {
+  feedback.wheel_count = static_cast<std::uint8_t>(wheel_count_);
+  const double dt = period_s > 0.0 ? period_s : 0.0;
+  const bool active = active_.load(std::memory_order_acquire);
+  // Exact step response of the first-order lag over dt (no Euler error).
+  const double alpha =
+      settings_.time_constant_s > 0.0 ? 1.0 - std::exp(-dt / settings_.time_constant_s) : 1.0;
+  const double max_step = settings_.max_accel_rad_s2 * dt;
+  for (std::size_t i = 0; i < wheel_count_; ++i) {
+    const DriveFault injected = injected_[i].load(std::memory_order_acquire);
+    const double target = active ? command_rad_s_[i] : 0.0;
+    if (injected == DriveFault::kStalled) {
+      speed_rad_s_[i] = 0.0;  // the wheel is blocked
+    } else {
+      speed_rad_s_[i] += std::clamp((target - speed_rad_s_[i]) * alpha, -max_step, max_step);
+    }
+    position_rad_[i] += speed_rad_s_[i] * dt;
+    if (injected != DriveFault::kEncoderFrozen) encoder_rad_[i] = position_rad_[i];
+
+    const double previous = measured_position_rad_[i];
+    measured_position_rad_[i] =
+        encoder_step_rad_ > 0.0 ? std::floor(encoder_rad_[i] / encoder_step_rad_) * encoder_step_rad_ : encoder_rad_[i];
+    double measured_speed = speed_rad_s_[i];
+    if ((encoder_step_rad_ > 0.0 || injected == DriveFault::kEncoderFrozen) && dt > 0.0) {
+      measured_speed = (measured_position_rad_[i] - previous) / dt;
+    }
+    if (settings_.noise_rad_s > 0.0) measured_speed += settings_.noise_rad_s * NextGaussian();
+
+    // Fault detection, as a drive would do it: a drive error at once; a wheel
+    // commanded to move whose feedback does not move, after detection_s.
+    if (injected == DriveFault::kDriveError) {
+      reported_[i] = DriveFault::kDriveError;
+    } else if ((injected == DriveFault::kStalled || injected == DriveFault::kEncoderFrozen) &&
+               std::abs(command_rad_s_[i]) > fault_settings_.moving_threshold_rad_s) {
+      not_moving_s_[i] += dt;
+      if (not_moving_s_[i] >= fault_settings_.detection_s && reported_[i] == DriveFault::kNone) {
+        reported_[i] = injected;
+      }
+    } else {
+      not_moving_s_[i] = 0.0;
+    }
+
+    feedback.speed_rad_s[i] = measured_speed;
+    feedback.position_rad[i] = measured_position_rad_[i];
+    feedback.fault[i] = reported_[i];
+  }
+  for (std::size_t i = wheel_count_; i < kMaxWheels; ++i) {
+    feedback.speed_rad_s[i] = 0.0;
+    feedback.position_rad[i] = 0.0;
+    feedback.fault[i] = DriveFault::kNone;
+  }
+  if (!active) return DriveStatus::kInactive;
+  return AnyReportedFault() ? DriveStatus::kFault : DriveStatus::kOk;
+}
+
+bool SimDrive::ClearFaults() {
+  bool clear = true;
+  for (std::size_t i = 0; i < wheel_count_; ++i) {
+    DriveFault injected = injected_[i].load(std::memory_order_acquire);
+    if (injected != DriveFault::kNone && !persistent_[i].load(std::memory_order_acquire)) {
+      // Only clear what we saw; a fault injected concurrently survives.
+      injected_[i].compare_exchange_strong(injected, DriveFault::kNone, std::memory_order_acq_rel);
+      injected = injected_[i].load(std::memory_order_acquire);
+    }
+    if (injected == DriveFault::kNone) {
+      reported_[i] = DriveFault::kNone;
+      not_moving_s_[i] = 0.0;
+    } else {
+      clear = false;
+    }
+  }
+  return clear;
+}
+
+bool SimDrive::Stop(std::chrono::milliseconds /*timeout*/) {
+  active_.store(false, std::memory_order_release);
+  command_rad_s_.fill(0.0);
+  speed_rad_s_.fill(0.0);
+  return true;
+}
+
+void SimDrive::InjectFault(WheelIndex wheel, DriveFault fault, bool persistent) {
+  if (wheel.value >= wheel_count_) return;
+  persistent_[wheel.value].store(persistent, std::memory_order_release);
+  injected_[wheel.value].store(fault, std::memory_order_release);
+}
+
+double SimDrive::NextGaussian() {
+  // Box-Muller; one of the pair is enough here.
+  const double u1 = UniformOpen01(rng_state_);
+  const double u2 = UniformOpen01(rng_state_);
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
+}
+
+bool SimDrive::AnyReportedFault() const {
+  for (std::size_t i = 0; i < wheel_count_; ++i) {
+    if (reported_[i] != DriveFault::kNone) return true;
+  }
+  return false;
+}
+
+}  // namespace mecanumd

@@ -1,0 +1,20 @@
+# The control loop (core/loop) and the drives (core/drive). The loop library
+# itself links no logging library: the real-time path never logs.
+add_library(mecanumd_loop STATIC
+  command.cpp
+  accel_limit.cpp
+  latency_stats.cpp
+  controller.cpp
+  realtime.cpp
+  control_loop.cpp
+  ../drive/sim_drive.cpp
+  ../drive/drive_factory.cpp
+)
+target_link_libraries(mecanumd_loop PUBLIC mecanumd_kinematics mecanumd_config Threads::Threads)
+
+# Optional helper for the server: a thread that drains the loop's events and
+# logs them with spdlog, rate-limiting overrun messages.
+add_library(mecanumd_loop_logging STATIC
+  event_logger.cpp
+)
+target_link_libraries(mecanumd_loop_logging PUBLIC mecanumd_loop spdlog::spdlog)

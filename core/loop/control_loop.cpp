@@ -1,0 +1,258 @@
+#include "core/loop/control_loop.hpp"
+
+#include "core/loop/controller.hpp"
+#include "core/loop/latency_stats.hpp"
+#include "core/loop/mpsc_queue.hpp"
+#include "core/loop/realtime.hpp"
+#include "core/loop/seqlock.hpp"
+
+#include <time.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cerrno>
+#include <cstdint>
+#include <stdexcept>
+#include <thread>
+
+namespace mecanumd {
+namespace {
+
+constexpr std::int64_t kNsPerS = 1'000'000'000;
+// The loop thread ends the shutdown ramp after this long even if the
+// wheels are not yet at zero (Drive::Stop then zeroes them).
+constexpr double kShutdownRampLimitS = 2.0;
+
+std::int64_t MonotonicNs() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * kNsPerS + ts.tv_nsec;
+}
+
+timespec ToTimespec(std::int64_t ns) {
+  timespec ts{};
+  ts.tv_sec = static_cast<time_t>(ns / kNsPerS);
+  ts.tv_nsec = static_cast<long>(ns % kNsPerS);
+  return ts;
+}
+
+enum class LoopState : std::uint8_t { kConstructed, kStepping, kThread, kStopped };
+
+}  // namespace
+
+struct ControlLoop::Impl {
+  Impl(const RobotConfig& config, std::unique_ptr<Drive> drive_in)
+      : kinematics(config.wheels),
+        drive(std::move(drive_in)),
+        settings(config.loop),
+        controller(kinematics, *drive, LiveLimitsFromConfig(config), events) {
+    Telemetry initial;
+    controller.FillTelemetry(0.0, initial);
+    initial.loop.rate_hz = settings.rate_hz;
+    telemetry.Store(initial);
+  }
+
+  void RunCycle(double time_s, double dt_s, std::int64_t latency_ns);
+  void ThreadMain();
+
+  ChassisKinematics kinematics;
+  std::unique_ptr<Drive> drive;
+  LoopSettings settings;
+  BoundedMpscQueue<Command, kCommandQueueCapacity> commands;
+  SeqLock<Telemetry> telemetry;
+  EventRing events;
+  Controller controller;
+
+  // Loop thread only.
+  LatencyStats latency;
+  Telemetry scratch;
+  std::uint64_t seq{0};
+  std::uint64_t overruns{0};
+  double compute_us_last{0.0};
+  double compute_us_max{0.0};
+  double step_time_s{0.0};
+  double shutdown_started_s{-1.0};
+
+  std::atomic<LoopState> state{LoopState::kConstructed};
+  std::atomic<bool> shutdown_requested{false};
+  std::atomic<bool> realtime{false};
+  std::atomic<bool> thread_ready{false};
+  std::thread thread;
+  RealtimeOutcome outcome;  // written by the loop thread before thread_ready
+  void (*thread_hook)(void*){nullptr};
+  void* thread_hook_context{nullptr};
+  bool drive_stop_result{true};
+};
+
+void ControlLoop::Impl::RunCycle(double time_s, double dt_s, std::int64_t latency_ns) {
+  const std::int64_t start_ns = MonotonicNs();
+  latency.Record(latency_ns, time_s);
+
+  if (shutdown_requested.load(std::memory_order_acquire) && !controller.shutting_down()) {
+    controller.RequestShutdown(time_s);
+    shutdown_started_s = time_s;
+  }
+  // Drain: discrete commands are applied in order; among motion commands
+  // the newest wins because each replaces the previous one. Bounded so that
+  // producers cannot keep the loop here.
+  Command command;
+  for (std::size_t n = 0; n < kCommandQueueCapacity && commands.TryPop(command); ++n) {
+    controller.Handle(command, time_s);
+  }
+
+  controller.Cycle(time_s, dt_s, scratch);
+
+  scratch.seq = ++seq;
+  scratch.time_s = time_s;
+  LoopStats& stats = scratch.loop;
+  stats.rate_hz = settings.rate_hz;
+  stats.cycles = seq;
+  stats.overruns = overruns;
+  stats.realtime = realtime.load(std::memory_order_relaxed);
+  stats.latency_window = latency.window();
+  stats.latency_total = latency.total();
+  stats.latency_histogram = latency.histogram();
+  stats.compute_us_last = compute_us_last;  // of the previous cycle: this one is not over yet
+  stats.compute_us_max = compute_us_max;
+  stats.events_dropped = events.dropped();
+  telemetry.Store(scratch);
+
+  compute_us_last = static_cast<double>(MonotonicNs() - start_ns) * 1e-3;
+  compute_us_max = std::max(compute_us_max, compute_us_last);
+}
+
+void ControlLoop::Impl::ThreadMain() {
+  outcome = ApplyRealtimeSettings(settings.realtime);
+  realtime.store(outcome.sched_fifo, std::memory_order_relaxed);
+  if (thread_hook != nullptr) thread_hook(thread_hook_context);
+  thread_ready.store(true, std::memory_order_release);
+
+  const auto period_ns = static_cast<std::int64_t>(static_cast<double>(kNsPerS) / settings.rate_hz);
+  const std::int64_t origin_ns = MonotonicNs();
+  std::int64_t deadline_ns = origin_ns + period_ns;
+  std::int64_t previous_wake_ns = origin_ns;
+  for (;;) {
+    const timespec deadline = ToTimespec(deadline_ns);
+    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &deadline, nullptr) == EINTR) {
+    }
+    const std::int64_t wake_ns = MonotonicNs();
+    const double time_s = static_cast<double>(wake_ns - origin_ns) * 1e-9;
+    // The measured period drives the ramps, the simulator and the odometry;
+    // clamped so a long stall cannot turn into one giant step.
+    const double dt_s = std::clamp(static_cast<double>(wake_ns - previous_wake_ns) * 1e-9, 1e-6, 0.1);
+    previous_wake_ns = wake_ns;
+    RunCycle(time_s, dt_s, wake_ns - deadline_ns);
+
+    if (controller.shutting_down() &&
+        (controller.still() || time_s - shutdown_started_s >= kShutdownRampLimitS)) {
+      break;
+    }
+
+    // Next deadline; if it has passed already, count the missed ones and
+    // skip to the next future deadline rather than bursting to catch up.
+    deadline_ns += period_ns;
+    const std::int64_t now_ns = MonotonicNs();
+    if (now_ns >= deadline_ns) {
+      const std::int64_t missed = (now_ns - deadline_ns) / period_ns + 1;
+      const double late_us = static_cast<double>(now_ns - deadline_ns) * 1e-3;
+      overruns += static_cast<std::uint64_t>(missed);
+      deadline_ns += missed * period_ns;
+      events.TryPush(LoopEvent{LoopEventKind::kOverrun, time_s, -1, DriveFault::kNone, late_us});
+    }
+  }
+}
+
+ControlLoop::ControlLoop(const RobotConfig& config, std::unique_ptr<Drive> drive) {
+  if (!drive) throw std::invalid_argument("ControlLoop: a drive is required");
+  if (!(config.loop.rate_hz >= kMinRateHz && config.loop.rate_hz <= kMaxRateHz)) {
+    throw std::invalid_argument("ControlLoop: loop.rate_hz must be between 50 and 5000 (got " +
+                                std::to_string(config.loop.rate_hz) + ")");
+  }
+  impl_ = std::make_unique<Impl>(config, std::move(drive));
+}
+
+ControlLoop::~ControlLoop() {
+  if (impl_ && running()) Shutdown();
+}
+
+bool ControlLoop::TrySubmit(const Command& command) { return impl_->commands.TryPush(command); }
+
+Telemetry ControlLoop::ReadTelemetry() const { return impl_->telemetry.Load(); }
+
+std::optional<LoopEvent> ControlLoop::TryPopEvent() { return impl_->events.TryPop(); }
+
+std::uint64_t ControlLoop::dropped_events() const { return impl_->events.dropped(); }
+
+const ChassisKinematics& ControlLoop::kinematics() const { return impl_->kinematics; }
+
+std::string_view ControlLoop::backend_kind() const { return impl_->drive->kind(); }
+
+bool ControlLoop::running() const {
+  const LoopState s = impl_->state.load(std::memory_order_acquire);
+  return s == LoopState::kStepping || s == LoopState::kThread;
+}
+
+double ControlLoop::rate_hz() const { return impl_->settings.rate_hz; }
+
+void ControlLoop::Start() {
+  if (impl_->state.load() != LoopState::kConstructed) {
+    throw std::logic_error("ControlLoop::Start: already started (or shut down)");
+  }
+  impl_->drive->Start();
+  impl_->state.store(LoopState::kStepping);
+}
+
+void ControlLoop::Step(double dt_s) {
+  if (impl_->state.load(std::memory_order_relaxed) != LoopState::kStepping) {
+    throw std::logic_error("ControlLoop::Step: needs Start() and cannot be mixed with RunThread()");
+  }
+  impl_->step_time_s += dt_s;
+  impl_->RunCycle(impl_->step_time_s, dt_s, 0);
+}
+
+RealtimeReport ControlLoop::RunThread() {
+  if (impl_->state.load() != LoopState::kStepping || impl_->seq != 0) {
+    throw std::logic_error("ControlLoop::RunThread: needs Start() and cannot follow Step()");
+  }
+  impl_->state.store(LoopState::kThread);
+  impl_->thread = std::thread([impl = impl_.get()] { impl->ThreadMain(); });
+  while (!impl_->thread_ready.load(std::memory_order_acquire)) {
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+  }
+  RealtimeReport report;
+  report.sched_fifo = impl_->outcome.sched_fifo;
+  report.memory_locked = impl_->outcome.memory_locked;
+  report.cpu_pinned = impl_->outcome.cpu_pinned;
+  report.warning = RealtimeWarning(impl_->settings.realtime, impl_->outcome);
+  return report;
+}
+
+bool ControlLoop::Shutdown(std::chrono::milliseconds timeout) {
+  const LoopState s = impl_->state.load();
+  if (s == LoopState::kStopped) return impl_->drive_stop_result;
+  impl_->shutdown_requested.store(true, std::memory_order_release);
+  if (s == LoopState::kThread) {
+    // The loop ramps down at the e-stop deceleration and leaves by itself
+    // (within kShutdownRampLimitS).
+    impl_->thread.join();
+  } else if (s == LoopState::kStepping) {
+    // Stepping mode: run the same ramp with the nominal period.
+    const double dt_s = 1.0 / impl_->settings.rate_hz;
+    const auto max_cycles = static_cast<int>(kShutdownRampLimitS * impl_->settings.rate_hz) + 1;
+    for (int i = 0; i < max_cycles; ++i) {
+      impl_->step_time_s += dt_s;
+      impl_->RunCycle(impl_->step_time_s, dt_s, 0);
+      if (impl_->controller.still()) break;
+    }
+  }
+  impl_->state.store(LoopState::kStopped);
+  impl_->drive_stop_result = impl_->drive->Stop(timeout);
+  return impl_->drive_stop_result;
+}
+
+void ControlLoop::SetLoopThreadHookForTesting(void (*hook)(void* context), void* context) {
+  impl_->thread_hook = hook;
+  impl_->thread_hook_context = context;
+}
+
+}  // namespace mecanumd

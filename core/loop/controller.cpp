@@ -1,0 +1,271 @@
+#include "core/loop/controller.hpp"
+
+#include "core/kinematics/saturation.hpp"
+#include "core/loop/accel_limit.hpp"
+
+#include <cmath>
+
+namespace mecanumd {
+namespace {
+
+WheelVector FromArray(const std::array<double, kMaxWheels>& values, Eigen::Index n) {
+  WheelVector v(n);
+  for (Eigen::Index i = 0; i < n; ++i) v[i] = values[static_cast<std::size_t>(i)];
+  return v;
+}
+
+}  // namespace
+
+Controller::Controller(const ChassisKinematics& kinematics, Drive& drive, const LiveLimits& limits, EventRing& events)
+    : kinematics_(kinematics),
+      drive_(drive),
+      events_(events),
+      wheel_count_(static_cast<Eigen::Index>(kinematics.wheel_count())),
+      limits_(limits),
+      command_rad_s_(WheelVector::Zero(static_cast<Eigen::Index>(kinematics.wheel_count()))) {
+  feedback_.wheel_count = static_cast<std::uint8_t>(wheel_count_);
+}
+
+void Controller::Emit(LoopEventKind kind, double time_s, std::int8_t wheel, DriveFault fault, double value) {
+  events_.TryPush(LoopEvent{kind, time_s, wheel, fault, value});  // full: dropped and counted by the ring
+}
+
+void Controller::Reject(const Command& command, double time_s) {
+  ++rejected_commands_;
+  Emit(LoopEventKind::kCommandRejected, time_s, -1, DriveFault::kNone, static_cast<double>(static_cast<int>(command.kind)));
+}
+
+bool Controller::ValidLimits(const LiveLimits& limits) const {
+  if (limits.wheel_count != wheel_count_) return false;
+  for (Eigen::Index i = 0; i < wheel_count_; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    if (!(limits.max_wheel_speed_rad_s[k] > 0.0) || !std::isfinite(limits.max_wheel_speed_rad_s[k])) return false;
+    if (!(limits.max_accel_rad_s2[k] > 0.0) || !std::isfinite(limits.max_accel_rad_s2[k])) return false;
+  }
+  const MotionLimits& m = limits.motion;
+  return m.stop_decel_rad_s2 > 0.0 && std::isfinite(m.stop_decel_rad_s2) && m.estop_decel_rad_s2 > 0.0 &&
+         std::isfinite(m.estop_decel_rad_s2) && m.watchdog_s > 0.0 && std::isfinite(m.watchdog_s);
+}
+
+void Controller::AcceptMotion(const Command& command, double time_s) {
+  Motion motion;
+  motion.frame = command.frame;
+  motion.source = command.source;
+  motion.received_s = time_s;
+  if (command.kind == CommandKind::kTwist) {
+    for (double v : command.twist) {
+      if (!std::isfinite(v)) return Reject(command, time_s);
+    }
+    motion.kind = ActiveCommand::kTwist;
+    motion.twist = command.twist;
+  } else {
+    if (command.wheel_count != wheel_count_) return Reject(command, time_s);
+    motion.kind = ActiveCommand::kWheels;
+    motion.frame = Frame::kBody;
+    motion.wheel_speed_rad_s = FromArray(command.wheel_speed_rad_s, wheel_count_);
+    if (!motion.wheel_speed_rad_s.allFinite()) return Reject(command, time_s);
+    const BodyTwist twist = kinematics_.Forward(motion.wheel_speed_rad_s).twist;
+    motion.twist = {twist.wz_rad_s, twist.vx_m_s, twist.vy_m_s};
+  }
+  motion_ = motion;
+  reason_ = Reason::kNone;
+}
+
+void Controller::Handle(const Command& command, double time_s) {
+  switch (command.kind) {
+    case CommandKind::kTwist:
+    case CommandKind::kWheels:
+      if (estop_ || fault_ || shutdown_) return Reject(command, time_s);
+      return AcceptMotion(command, time_s);
+    case CommandKind::kStop:
+      if (motion_) {
+        motion_.reset();
+        reason_ = Reason::kStopRequested;
+      } else if (reason_ == Reason::kNone) {
+        reason_ = Reason::kStopRequested;
+      }
+      return;
+    case CommandKind::kEStop:
+      if (!estop_) {
+        estop_ = true;
+        motion_.reset();
+        Emit(LoopEventKind::kEStopLatched, time_s);
+      }
+      return;
+    case CommandKind::kEStopClear:
+      if (estop_) {
+        estop_ = false;
+        reason_ = Reason::kEStopCleared;  // stays still until a new motion command
+        Emit(LoopEventKind::kEStopCleared, time_s);
+      }
+      return;
+    case CommandKind::kFaultClear: {
+      const bool clear = drive_.ClearFaults();
+      if (fault_ && clear) {
+        fault_ = false;
+        fault_wheel_ = -1;
+        fault_kind_ = DriveFault::kNone;
+        reason_ = Reason::kNone;
+        Emit(LoopEventKind::kFaultCleared, time_s);
+      }
+      return;
+    }
+    case CommandKind::kOdometryReset:
+      odometry_.Reset(command.pose);
+      return;
+    case CommandKind::kSetLimits:
+      if (!ValidLimits(command.limits)) return Reject(command, time_s);
+      limits_ = command.limits;
+      return;
+    case CommandKind::kCommanderLost:
+      if (motion_ && command.source != 0 && motion_->source == command.source) {
+        motion_.reset();
+        reason_ = Reason::kCommanderDisconnected;
+        Emit(LoopEventKind::kCommanderLost, time_s, -1, DriveFault::kNone, static_cast<double>(command.source));
+      }
+      return;
+  }
+}
+
+void Controller::RequestShutdown(double /*time_s*/) {
+  shutdown_ = true;
+  motion_.reset();
+}
+
+WheelVector Controller::MotionTarget(const Motion& motion) const {
+  if (motion.kind == ActiveCommand::kWheels) return motion.wheel_speed_rad_s;
+  if (motion.frame == Frame::kWorld) {
+    const WorldTwist twist_W{motion.twist[0], motion.twist[1], motion.twist[2]};
+    return kinematics_.InverseWorld(twist_W, odometry_.pose().theta_rad);
+  }
+  return kinematics_.Inverse(BodyTwist{motion.twist[0], motion.twist[1], motion.twist[2]});
+}
+
+void Controller::LatchFault(const DriveFeedback& feedback, double time_s) {
+  fault_ = true;
+  motion_.reset();
+  fault_wheel_ = -1;
+  fault_kind_ = DriveFault::kNone;
+  for (Eigen::Index i = 0; i < wheel_count_; ++i) {
+    if (feedback.fault[static_cast<std::size_t>(i)] != DriveFault::kNone) {
+      fault_wheel_ = static_cast<std::int8_t>(i);
+      fault_kind_ = feedback.fault[static_cast<std::size_t>(i)];
+      break;
+    }
+  }
+  if (fault_wheel_ < 0) fault_kind_ = DriveFault::kDriveError;  // a fault status without a wheel
+  Emit(LoopEventKind::kDriveFault, time_s, fault_wheel_, fault_kind_);
+}
+
+void Controller::Cycle(double time_s, double dt_s, Telemetry& out) {
+  // Watchdog: a motion command holds for watchdog_s after it arrived.
+  if (motion_ && time_s - motion_->received_s >= limits_.motion.watchdog_s) {
+    motion_.reset();
+    reason_ = Reason::kWatchdogExpired;
+    Emit(LoopEventKind::kWatchdogFired, time_s);
+  }
+
+  saturation_scale_ = 1.0;
+  limiting_wheel_ = -1;
+  if (fault_) {
+    command_rad_s_.setZero();  // a faulty drive gets zero at once, no ramp
+  } else {
+    WheelVector target = WheelVector::Zero(wheel_count_);
+    WheelVector max_step(wheel_count_);
+    if (motion_) {
+      // Saturate the target first so the ramp heads for a feasible point.
+      const SaturatedWheelSpeeds saturated =
+          DesaturateWheelSpeeds(MotionTarget(*motion_), FromArray(limits_.max_wheel_speed_rad_s, wheel_count_));
+      target = saturated.wheel_speed_rad_s;
+      saturation_scale_ = saturated.scale;
+      if (saturated.limiting_wheel) limiting_wheel_ = static_cast<std::int8_t>(saturated.limiting_wheel->value);
+      for (Eigen::Index i = 0; i < wheel_count_; ++i) {
+        max_step[i] = limits_.max_accel_rad_s2[static_cast<std::size_t>(i)] * dt_s;
+      }
+    } else {
+      const double decel = (estop_ || shutdown_) ? limits_.motion.estop_decel_rad_s2 : limits_.motion.stop_decel_rad_s2;
+      max_step.setConstant(decel * dt_s);
+    }
+    command_rad_s_ = LimitWheelAcceleration(command_rad_s_, target, max_step).wheel_speed_rad_s;
+  }
+
+  const DriveStatus write_status = drive_.Write(command_rad_s_, time_s, dt_s);
+  const DriveStatus read_status = drive_.Read(feedback_, time_s, dt_s);
+  backend_ok_ = write_status == DriveStatus::kOk && read_status == DriveStatus::kOk;
+  bool drive_fault = write_status == DriveStatus::kFault || read_status == DriveStatus::kFault;
+  for (Eigen::Index i = 0; i < wheel_count_; ++i) {
+    drive_fault = drive_fault || feedback_.fault[static_cast<std::size_t>(i)] != DriveFault::kNone;
+  }
+  if (drive_fault && !fault_) {
+    LatchFault(feedback_, time_s);
+    // Zero at once, in this very cycle, rather than one period later.
+    command_rad_s_.setZero();
+    drive_.Write(command_rad_s_, time_s, dt_s);
+  }
+
+  measured_twist_ = kinematics_.Forward(FromArray(feedback_.speed_rad_s, wheel_count_)).twist;
+  odometry_.Update(measured_twist_, dt_s);
+  FillTelemetry(time_s, out);
+}
+
+bool Controller::still() const { return (command_rad_s_.array() == 0.0).all(); }
+
+void Controller::FillTelemetry(double time_s, Telemetry& out) const {
+  const bool still_now = still();
+  if (fault_) {
+    out.mode = Mode::kFault;
+    out.reason = Reason::kDriveFault;
+  } else if (estop_) {
+    out.mode = Mode::kEStop;
+    out.reason = Reason::kEStopLatched;
+  } else if (shutdown_) {
+    out.mode = still_now ? Mode::kIdle : Mode::kStopping;
+    out.reason = Reason::kShutdown;
+  } else if (motion_) {
+    out.mode = Mode::kMoving;
+    out.reason = Reason::kNone;
+  } else {
+    out.mode = still_now ? Mode::kIdle : Mode::kStopping;
+    out.reason = reason_;
+  }
+  out.estop = estop_;
+
+  if (motion_) {
+    out.command_kind = motion_->kind;
+    out.command_frame = motion_->frame;
+    out.command_twist = motion_->twist;
+    out.command_age_s = time_s - motion_->received_s;
+    out.commander = motion_->source;
+  } else {
+    out.command_kind = ActiveCommand::kNone;
+    out.command_frame = Frame::kBody;
+    out.command_twist = {};
+    out.command_age_s = 0.0;
+    out.commander = 0;
+  }
+
+  out.twist = kinematics_.Forward(command_rad_s_).twist;
+  out.saturation_scale = saturation_scale_;
+  out.limiting_wheel = limiting_wheel_;
+  out.wheel_count = static_cast<std::uint8_t>(wheel_count_);
+  for (std::size_t i = 0; i < kMaxWheels; ++i) {
+    WheelTelemetry& w = out.wheels[i];
+    if (static_cast<Eigen::Index>(i) < wheel_count_) {
+      w.command_rad_s = command_rad_s_[static_cast<Eigen::Index>(i)];
+      w.measured_rad_s = feedback_.speed_rad_s[i];
+      w.position_rad = feedback_.position_rad[i];
+      w.limit_rad_s = limits_.max_wheel_speed_rad_s[i];
+      w.fault = feedback_.fault[i];
+    } else {
+      w = WheelTelemetry{};
+    }
+  }
+  out.measured_twist = measured_twist_;
+  out.pose = odometry_.pose();
+  out.backend_ok = backend_ok_;
+  out.rejected_commands = rejected_commands_;
+  out.fault_wheel = fault_ ? fault_wheel_ : std::int8_t{-1};
+  out.fault = fault_ ? fault_kind_ : DriveFault::kNone;
+}
+
+}  // namespace mecanumd

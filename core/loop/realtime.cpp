@@ -1,0 +1,91 @@
+#include "core/loop/realtime.hpp"
+
+#include <pthread.h>
+#include <sched.h>
+#include <sys/mman.h>
+
+#include <cerrno>
+#include <cstring>
+#include <thread>
+
+namespace mecanumd {
+
+void PrefaultStack(std::size_t bytes) {
+  // A volatile buffer the compiler cannot drop; one write per page is enough.
+  constexpr std::size_t kPage = 4096;
+  constexpr std::size_t kChunk = 16 * 1024;
+  volatile unsigned char chunk[kChunk];
+  for (std::size_t i = 0; i < kChunk; i += kPage / 4) chunk[i] = 0;
+  if (bytes > kChunk) PrefaultStack(bytes - kChunk);  // recursion walks down the stack
+  chunk[0] = chunk[0];
+}
+
+RealtimeOutcome ApplyRealtimeSettings(const RealtimeSettings& settings) {
+  RealtimeOutcome out;
+  out.requested = settings.enabled;
+  if (settings.enabled) {
+    if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
+      out.memory_locked = true;
+    } else {
+      out.mlock_errno = errno;
+    }
+    sched_param param{};
+    param.sched_priority = settings.priority;
+    const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &param);
+    if (rc == 0) {
+      out.sched_fifo = true;
+    } else {
+      out.sched_errno = rc;
+    }
+    if (settings.cpu) {
+      out.cpu_requested = true;
+      cpu_set_t set;
+      CPU_ZERO(&set);
+      if (*settings.cpu >= 0 && *settings.cpu < CPU_SETSIZE) {
+        CPU_SET(static_cast<std::size_t>(*settings.cpu), &set);
+        const int arc = pthread_setaffinity_np(pthread_self(), sizeof(set), &set);
+        if (arc == 0) {
+          out.cpu_pinned = true;
+        } else {
+          out.affinity_errno = arc;
+        }
+      } else {
+        out.affinity_errno = EINVAL;
+      }
+    }
+  }
+  PrefaultStack(kPrefaultStackBytes);
+  return out;
+}
+
+std::string RealtimeWarning(const RealtimeSettings& settings, const RealtimeOutcome& outcome) {
+  if (!outcome.requested) return {};
+  std::string failed;
+  auto add = [&failed](const std::string& what) {
+    if (!failed.empty()) failed += "; ";
+    failed += what;
+  };
+  if (!outcome.sched_fifo) {
+    add("SCHED_FIFO priority " + std::to_string(settings.priority) + " refused (" +
+        std::strerror(outcome.sched_errno) + ")");
+  }
+  if (!outcome.memory_locked) add(std::string("mlockall refused (") + std::strerror(outcome.mlock_errno) + ")");
+  if (outcome.cpu_requested && !outcome.cpu_pinned) {
+    add("pinning to CPU " + std::to_string(settings.cpu.value_or(-1)) + " failed (" +
+        std::strerror(outcome.affinity_errno) + "; this machine has " +
+        std::to_string(std::thread::hardware_concurrency()) + " CPUs)");
+  }
+  if (failed.empty()) return {};
+  std::string warning = "real-time setup incomplete: " + failed + ".";
+  if (!outcome.sched_fifo) warning += " The control loop runs at normal priority.";
+  if (!outcome.sched_fifo || !outcome.memory_locked) {
+    warning +=
+        " To grant it: run as root, or give the binary CAP_SYS_NICE and CAP_IPC_LOCK "
+        "(setcap cap_sys_nice,cap_ipc_lock+ep mecanumd), or set 'rtprio 99' and 'memlock unlimited' for the user "
+        "in /etc/security/limits.conf; in a container add --cap-add SYS_NICE --cap-add IPC_LOCK "
+        "--ulimit rtprio=99 --ulimit memlock=-1.";
+  }
+  return warning;
+}
+
+}  // namespace mecanumd

@@ -1,0 +1,42 @@
+#pragma once
+// Real-time setup of the loop thread: SCHED_FIFO, mlockall, CPU affinity and
+// a pre-faulted stack. The loop thread calls ApplyRealtimeSettings() on
+// itself before its first cycle (it only records error numbers, no strings);
+// the starting thread turns the outcome into the one warning.
+
+#include "core/config/robot_config.hpp"
+
+#include <cstddef>
+#include <string>
+
+namespace mecanumd {
+
+/// What the setup got; errno values are 0 on success (or when not asked).
+struct RealtimeOutcome {
+  bool requested{false};
+  bool sched_fifo{false};
+  int sched_errno{0};
+  bool memory_locked{false};
+  int mlock_errno{0};
+  bool cpu_requested{false};
+  bool cpu_pinned{false};
+  int affinity_errno{0};
+};
+
+inline constexpr std::size_t kPrefaultStackBytes = 256 * 1024;
+
+/// Calling thread (the loop thread, before its first cycle): mlockall
+/// (MCL_CURRENT | MCL_FUTURE), SCHED_FIFO at settings.priority, optional
+/// affinity to settings.cpu, then pre-faults kPrefaultStackBytes of stack.
+/// Does nothing but the stack pre-fault when settings.enabled is false.
+/// Never throws; no allocation.
+[[nodiscard]] RealtimeOutcome ApplyRealtimeSettings(const RealtimeSettings& settings);
+
+/// Touches `bytes` of the calling thread's stack so the loop never page-faults on it.
+void PrefaultStack(std::size_t bytes);
+
+/// The single warning for what failed and how to grant it; empty when
+/// everything that was asked for was obtained. Not RT.
+[[nodiscard]] std::string RealtimeWarning(const RealtimeSettings& settings, const RealtimeOutcome& outcome);
+
+}  // namespace mecanumd
