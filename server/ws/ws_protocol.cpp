@@ -129,7 +129,7 @@ Outcome Protocol::HandleText(std::string_view text, SourceId source) const {
     json msg;
     try {
       msg = json::parse(text);
-    } catch (const json::parse_error& e) {
+    } catch (const json::exception& e) {  // parse_error, or out_of_range for a number overflowing a double
       throw DispatchError{Error("invalid_json", std::string("The message is not valid JSON: ") + e.what())};
     }
     if (!msg.is_object()) {

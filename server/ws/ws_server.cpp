@@ -50,6 +50,11 @@ constexpr auto kCloseGrace = std::chrono::milliseconds(1000);   // then the TCP 
 constexpr auto kAcceptRetryDelay = std::chrono::milliseconds(100);
 constexpr auto kStopTimeout = std::chrono::seconds(3);
 constexpr std::uint32_t kMaxUpgradeHeaderBytes = 8 * 1024;
+// The kernel's send buffer per client. Telemetry is at most ~3 KB x 200 Hz, so
+// this covers a few hundred ms of round trip; a fixed size (instead of the
+// autotuned up-to-4 MiB) bounds kernel memory per client and lets a client
+// that stops reading show up as a stalled write within about a second.
+constexpr int kSendBufferBytes = 256 * 1024;
 
 std::string_view View(beast::string_view s) { return {s.data(), s.size()}; }
 
@@ -492,6 +497,7 @@ struct WsServer::Impl {
       }
       beast::error_code ignored;
       socket.set_option(tcp::no_delay(true), ignored);
+      socket.set_option(net::socket_base::send_buffer_size(kSendBufferBytes), ignored);
       const SourceId id = shared.next_id.fetch_add(1);
       auto session = std::make_shared<Session>(std::move(socket), shared, id);
       shared.Register(id, session);

@@ -1,0 +1,31 @@
+# WebSocket tests (ctest label "ws"): a real Beast client against WsServer
+# in-process and against the real mecanumd binary.
+
+# The client and the process runner, shared with bench/ws_bench. Beast is
+# compiled here once, not in every test file.
+add_library(mecanumd_ws_test_support STATIC
+  ws_test_client.cpp
+  mecanumd_process.cpp
+)
+target_include_directories(mecanumd_ws_test_support PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(mecanumd_ws_test_support SYSTEM PRIVATE ${Boost_INCLUDE_DIRS})
+target_link_libraries(mecanumd_ws_test_support PUBLIC nlohmann_json::nlohmann_json PRIVATE Boost::headers Threads::Threads)
+
+add_executable(ws_outbox_test ws_outbox_test.cpp)
+target_link_libraries(ws_outbox_test PRIVATE mecanumd_ws GTest::gtest_main)
+gtest_discover_tests(ws_outbox_test PROPERTIES LABELS ws)
+
+add_executable(ws_server_test ws_server_test.cpp)
+target_compile_definitions(ws_server_test PRIVATE MECANUMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(ws_server_test PRIVATE mecanumd_ws mecanumd_ws_test_support GTest::gtest_main)
+gtest_discover_tests(ws_server_test PROPERTIES LABELS ws TIMEOUT 60)
+
+# End to end against the real binary (built by server/CMakeLists.txt).
+if(TARGET mecanumd)
+  add_executable(ws_e2e_test ws_e2e_test.cpp)
+  target_compile_definitions(ws_e2e_test PRIVATE MECANUMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                 MECANUMD_BINARY="$<TARGET_FILE:mecanumd>")
+  target_link_libraries(ws_e2e_test PRIVATE mecanumd_ws_test_support PkgConfig::HTTPLIB GTest::gtest_main Threads::Threads)
+  add_dependencies(ws_e2e_test mecanumd)
+  gtest_discover_tests(ws_e2e_test PROPERTIES LABELS ws TIMEOUT 120)
+endif()
