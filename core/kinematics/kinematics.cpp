@@ -1,6 +1,6 @@
 #include "core/kinematics/kinematics.hpp"
 
-#include <Eigen/SVD>
+#include <Eigen/LU>  // MatrixBase::inverse() is defined here, not in Core
 
 #include <cmath>
 
