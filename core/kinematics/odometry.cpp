@@ -34,15 +34,15 @@ const Pose2d& Odometry::Update(const BodyTwist& twist_B, double dt_s, std::optio
     pose_WB_ = IntegrateTwist(pose_WB_, twist_B, dt_s);
     return pose_WB_;
   }
+  // The arc starts at the pose's heading: the previous gyro heading after a
+  // gyro update, the reset heading before the first one (as WPILib's Odometry,
+  // whose previous angle starts at the initial pose), the integrated heading
+  // after an update without gyro. Measuring the turn from anything else would
+  // start the arc at one heading and the turn at another.
   BodyTwist t = twist_B;
-  const double prev = last_heading_rad_.value_or(*heading_rad);
-  t.wz_rad_s = dt_s > 0.0 ? WrapAngle(*heading_rad - prev) / dt_s : 0.0;
-  // The gyro's heading of the previous step is the start heading of this arc.
-  Pose2d start = pose_WB_;
-  if (last_heading_rad_) start.theta_rad = prev;
-  pose_WB_ = IntegrateTwist(start, t, dt_s);
+  t.wz_rad_s = dt_s > 0.0 ? WrapAngle(*heading_rad - pose_WB_.theta_rad) / dt_s : 0.0;
+  pose_WB_ = IntegrateTwist(pose_WB_, t, dt_s);
   pose_WB_.theta_rad = WrapAngle(*heading_rad);
-  last_heading_rad_ = heading_rad;
   return pose_WB_;
 }
 

@@ -20,19 +20,16 @@ class Odometry {
   explicit Odometry(Pose2d initial_WB = {}) : pose_WB_(initial_WB) {}
 
   /// Integrates the measured body twist over dt. With `heading_rad` (a gyro),
-  /// the heading change comes from the gyro and the final heading equals it
-  /// (as WPILib's Odometry::Update does); the twist's wz is then ignored.
+  /// the heading change comes from the gyro, measured from the current pose
+  /// heading, and the final heading equals it (as WPILib's Odometry::Update
+  /// does); the twist's wz is then ignored.
   const Pose2d& Update(const BodyTwist& twist_B, double dt_s, std::optional<double> heading_rad = std::nullopt);
 
-  void Reset(const Pose2d& pose_WB) {
-    pose_WB_ = pose_WB;
-    last_heading_rad_.reset();
-  }
+  void Reset(const Pose2d& pose_WB) { pose_WB_ = pose_WB; }
   [[nodiscard]] const Pose2d& pose() const { return pose_WB_; }
 
  private:
   Pose2d pose_WB_;
-  std::optional<double> last_heading_rad_;
 };
 
 }  // namespace mecanumd
