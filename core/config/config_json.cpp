@@ -51,6 +51,7 @@ class ObjectReader {
       std::ostringstream os;
       if (lo_open && hi == INFINITY) os << "must be > " << lo;
       else if (hi == INFINITY) os << "must be >= " << lo;
+      else if (lo_open) os << "must be > " << lo << " and <= " << hi;  // "between 0 and 10" would admit 0
       else os << "must be between " << lo << " and " << hi;
       Fail(PathOf(key), os.str() + Got(v));
     }
@@ -245,7 +246,8 @@ RobotConfig LoadConfigFile(const std::string& path) {
   json j;
   try {
     j = json::parse(in);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
+    // parse_error, but also out_of_range for a number too large for a double (1e400).
     throw ConfigError(path, "/", std::string("invalid JSON: ") + e.what());
   }
   return ConfigFromJson(j, path);
