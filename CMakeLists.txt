@@ -28,6 +28,7 @@ add_compile_definitions(MECANUMD_VERSION="${PROJECT_VERSION}")
 
 add_subdirectory(core)
 add_subdirectory(server)
+add_subdirectory(cli)
 
 if(MECANUMD_BUILD_TESTS)
   enable_testing()
