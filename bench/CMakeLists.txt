@@ -1,1 +1,11 @@
-# benchmarks
+# Benchmarks (Google Benchmark). The top-level find_package(benchmark) is QUIET:
+# each section below builds only if benchmark_FOUND. Measure in a Release build
+# (cmake --preset release). Other areas: append your own section below.
+
+# --- kinematics: one control step (IK + saturation + FK + odometry), 4 wheels ---
+# Replaces the global operator new to count allocations: keep it its own binary.
+if(benchmark_FOUND)
+  add_executable(kinematics_bench kinematics_bench.cpp)
+  target_link_libraries(kinematics_bench PRIVATE mecanumd_kinematics mecanumd_config benchmark::benchmark)
+  target_compile_definitions(kinematics_bench PRIVATE MECANUMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
