@@ -80,6 +80,7 @@ struct ControlLoop::Impl {
   std::thread thread;
   RealtimeOutcome outcome;  // written by the loop thread before thread_ready
   void (*thread_hook)(void*){nullptr};
+  void (*thread_end_hook)(void*){nullptr};
   void* thread_hook_context{nullptr};
   bool drive_stop_result{true};
 };
@@ -160,6 +161,7 @@ void ControlLoop::Impl::ThreadMain() {
       events.TryPush(LoopEvent{LoopEventKind::kOverrun, time_s, -1, DriveFault::kNone, late_us});
     }
   }
+  if (thread_end_hook != nullptr) thread_end_hook(thread_hook_context);
 }
 
 ControlLoop::ControlLoop(const RobotConfig& config, std::unique_ptr<Drive> drive) {
@@ -250,8 +252,10 @@ bool ControlLoop::Shutdown(std::chrono::milliseconds timeout) {
   return impl_->drive_stop_result;
 }
 
-void ControlLoop::SetLoopThreadHookForTesting(void (*hook)(void* context), void* context) {
-  impl_->thread_hook = hook;
+void ControlLoop::SetLoopThreadHookForTesting(void (*before_first_cycle)(void* context), void* context,
+                                              void (*after_last_cycle)(void* context)) {
+  impl_->thread_hook = before_first_cycle;
+  impl_->thread_end_hook = after_last_cycle;
   impl_->thread_hook_context = context;
 }
 

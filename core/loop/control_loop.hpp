@@ -92,10 +92,12 @@ class ControlLoop {
   /// Idempotent (a second call returns the first result).
   bool Shutdown(std::chrono::milliseconds timeout = std::chrono::milliseconds(500));
 
-  /// Tests only: `hook(context)` runs on the loop thread after its real-time
-  /// setup and before its first cycle (e.g. to flag the thread for an
-  /// allocation counter). Call before RunThread().
-  void SetLoopThreadHookForTesting(void (*hook)(void* context), void* context);
+  /// Tests only: `before_first_cycle(context)` runs on the loop thread after
+  /// its real-time setup and before its first cycle, `after_last_cycle(context)`
+  /// on the loop thread after its last cycle (e.g. to flag the thread for an
+  /// allocation counter). Either may be null. Call before RunThread().
+  void SetLoopThreadHookForTesting(void (*before_first_cycle)(void* context), void* context,
+                                   void (*after_last_cycle)(void* context) = nullptr);
 
  private:
   struct Impl;

@@ -9,15 +9,15 @@ function(mecanumd_loop_test name)
   gtest_discover_tests(${name} PROPERTIES LABELS loop DISCOVERY_TIMEOUT 60)
 endfunction()
 
-#mecanumd_loop_test(loop_structures_test lock_free_test.cpp)
-#mecanumd_loop_test(loop_pieces_test accel_limit_test.cpp latency_stats_test.cpp)
-#mecanumd_loop_test(sim_drive_test sim_drive_test.cpp)
+mecanumd_loop_test(loop_structures_test lock_free_test.cpp)
+mecanumd_loop_test(loop_pieces_test accel_limit_test.cpp latency_stats_test.cpp)
+mecanumd_loop_test(sim_drive_test sim_drive_test.cpp)
 mecanumd_loop_test(control_loop_test control_loop_test.cpp)
 mecanumd_loop_test(control_loop_thread_test control_loop_thread_test.cpp)
 
 # Replaces the global operator new/delete: its own binary.
-#mecanumd_loop_test(loop_allocation_test loop_allocation_test.cpp)
-#target_link_libraries(loop_allocation_test PRIVATE ${CMAKE_DL_LIBS})
+mecanumd_loop_test(loop_allocation_test loop_allocation_test.cpp)
+target_link_libraries(loop_allocation_test PRIVATE ${CMAKE_DL_LIBS})
 
-#mecanumd_loop_test(event_logger_test event_logger_test.cpp)
-#target_link_libraries(event_logger_test PRIVATE mecanumd_loop_logging)
+mecanumd_loop_test(event_logger_test event_logger_test.cpp)
+target_link_libraries(event_logger_test PRIVATE mecanumd_loop_logging)

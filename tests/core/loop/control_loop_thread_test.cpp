@@ -85,5 +85,104 @@ TEST(ControlLoopThread, DestructorShutsARunningLoopDown) {
   SUCCEED();
 }
 
+// Four writers submit a mix of commands (motion from distinct sources, stop,
+// e-stop and clear, limits, odometry resets) while the loop runs at 1 kHz,
+// two readers check every snapshot they get, and one thread drains events.
+// Each snapshot must be whole: seq never goes back, wheel_count is 4, the
+// applied twist is the FK of the wheel commands in the same snapshot, and
+// mode/command fields agree. Run under TSan by the tsan preset.
+TEST(ControlLoopThread, ConcurrentWritersReadersAndEventConsumerSeeConsistentSnapshots) {
+  RobotConfig config = PaperConfig();
+  auto made = MakeLoopOnSim(config);
+  ControlLoop& loop = *made.loop;
+  loop.Start();
+  (void)loop.RunThread();
+  const LiveLimits limits = LiveLimitsFromConfig(config);
+
+  std::atomic<bool> stop{false};
+  std::atomic<std::uint64_t> accepted{0};
+  std::atomic<std::uint64_t> refused{0};
+  std::vector<std::thread> writers;
+  for (int w = 0; w < 4; ++w) {
+    writers.emplace_back([&, w] {
+      std::uint64_t n = 0;
+      while (!stop.load(std::memory_order_relaxed)) {
+        Command c;
+        switch ((n + static_cast<std::uint64_t>(w)) % 10) {
+          case 0: c = SimpleCommand(CommandKind::kStop); break;
+          case 1: c = SimpleCommand(w == 0 ? CommandKind::kEStop : CommandKind::kEStopClear); break;
+          case 2:
+            c = SimpleCommand(CommandKind::kSetLimits);
+            c.limits = limits;
+            break;
+          case 3: c = SimpleCommand(CommandKind::kCommanderLost, static_cast<SourceId>(w + 1)); break;
+          case 4:
+            c = SimpleCommand(CommandKind::kOdometryReset);
+            c.pose = Pose2d{0.1 * w, 0.0, 0.0};
+            break;
+          default:
+            c = TwistCommand(0.1 * (w + 1), 0.05 * static_cast<double>(n % 3), 0.2, w % 2 ? Frame::kWorld : Frame::kBody,
+                             static_cast<SourceId>(w + 1));
+        }
+        if (loop.TrySubmit(c)) {
+          accepted.fetch_add(1, std::memory_order_relaxed);
+        } else {
+          refused.fetch_add(1, std::memory_order_relaxed);
+        }
+        ++n;
+        std::this_thread::sleep_for(std::chrono::microseconds(200 + 50 * w));
+      }
+    });
+  }
+  std::atomic<std::uint64_t> snapshots{0};
+  std::atomic<std::uint64_t> bad{0};
+  std::vector<std::thread> readers;
+  for (int r = 0; r < 2; ++r) {
+    readers.emplace_back([&] {
+      std::uint64_t last_seq = 0;
+      while (!stop.load(std::memory_order_relaxed)) {
+        const Telemetry t = loop.ReadTelemetry();
+        bool ok = t.seq >= last_seq && t.wheel_count == 4 && t.loop.cycles == t.seq;
+        WheelVector u(4);
+        for (Eigen::Index i = 0; i < 4; ++i) u[i] = t.wheels[static_cast<std::size_t>(i)].command_rad_s;
+        const BodyTwist fk = loop.kinematics().Forward(u).twist;
+        ok = ok && std::abs(fk.vx_m_s - t.twist.vx_m_s) < 1e-9 && std::abs(fk.vy_m_s - t.twist.vy_m_s) < 1e-9 &&
+             std::abs(fk.wz_rad_s - t.twist.wz_rad_s) < 1e-9;
+        ok = ok && (t.mode == Mode::kMoving) == (t.command_kind != ActiveCommand::kNone);
+        ok = ok && t.estop == (t.mode == Mode::kEStop);
+        for (std::size_t i = 4; i < kMaxWheels; ++i) ok = ok && t.wheels[i].command_rad_s == 0.0;
+        if (!ok) bad.fetch_add(1, std::memory_order_relaxed);
+        last_seq = t.seq;
+        snapshots.fetch_add(1, std::memory_order_relaxed);
+      }
+    });
+  }
+  std::atomic<std::uint64_t> events{0};
+  std::thread consumer([&] {
+    while (!stop.load(std::memory_order_relaxed)) {
+      while (loop.TryPopEvent()) events.fetch_add(1, std::memory_order_relaxed);
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  });
+
+  std::this_thread::sleep_for(1500ms);
+  stop.store(true);
+  for (auto& t : writers) t.join();
+  for (auto& t : readers) t.join();
+  consumer.join();
+  const Telemetry last = loop.ReadTelemetry();
+  EXPECT_TRUE(loop.Shutdown());
+
+  EXPECT_EQ(bad.load(), 0U) << "of " << snapshots.load() << " snapshots";
+  EXPECT_GT(snapshots.load(), 1000U);
+  EXPECT_GT(accepted.load(), 1000U);
+  EXPECT_GT(events.load(), 0U);
+  EXPECT_GT(last.rejected_commands, 0U);  // motion during the e-stops
+  std::printf("snapshots %llu, commands accepted %llu refused %llu, events %llu, cycles %llu\n",
+              static_cast<unsigned long long>(snapshots.load()), static_cast<unsigned long long>(accepted.load()),
+              static_cast<unsigned long long>(refused.load()), static_cast<unsigned long long>(events.load()),
+              static_cast<unsigned long long>(last.seq));
+}
+
 }  // namespace
 }  // namespace mecanumd
