@@ -4,11 +4,16 @@
 // The writer never waits: it bumps the sequence to odd, stores the payload,
 // and bumps it to even. Readers copy the payload and retry if the sequence was
 // odd or changed meanwhile. The payload is stored as an array of
-// std::atomic<uint64_t> words accessed with relaxed loads/stores, so there is
-// no data race in the C++ memory model (a plain memcpy seqlock is one, and
-// ThreadSanitizer reports it); the fences order the words against the
-// sequence (Boehm, "Can seqlocks get along with programming language memory
-// models?", 2012).
+// std::atomic<uint64_t> words, so there is no data race in the C++ memory
+// model (a plain memcpy seqlock is one, and ThreadSanitizer reports it).
+//
+// Ordering without standalone fences (which GCC's TSan does not support):
+// the words are stored with release and loaded with acquire. If a reader
+// loads any word of a newer store, that acquire synchronises with the
+// word's release, so the writer's earlier odd sequence store is visible to
+// the reader's second sequence load, and the reader retries. On x86 these
+// are plain moves. (Boehm, "Can seqlocks get along with programming
+// language memory models?", MSPC 2012.)
 
 #include <array>
 #include <atomic>
@@ -35,8 +40,7 @@ class SeqLock {
     std::memcpy(words.data(), &value, sizeof(T));
     const std::uint64_t seq = sequence_.load(std::memory_order_relaxed);
     sequence_.store(seq + 1, std::memory_order_relaxed);
-    std::atomic_thread_fence(std::memory_order_release);
-    for (std::size_t i = 0; i < kWords; ++i) words_[i].store(words[i], std::memory_order_relaxed);
+    for (std::size_t i = 0; i < kWords; ++i) words_[i].store(words[i], std::memory_order_release);
     sequence_.store(seq + 2, std::memory_order_release);
   }
 
@@ -47,8 +51,7 @@ class SeqLock {
     for (;;) {
       const std::uint64_t before = sequence_.load(std::memory_order_acquire);
       if ((before & 1U) != 0) continue;
-      for (std::size_t i = 0; i < kWords; ++i) words[i] = words_[i].load(std::memory_order_relaxed);
-      std::atomic_thread_fence(std::memory_order_acquire);
+      for (std::size_t i = 0; i < kWords; ++i) words[i] = words_[i].load(std::memory_order_acquire);
       if (sequence_.load(std::memory_order_relaxed) == before) break;
     }
     T out;
