@@ -9,3 +9,12 @@ if(benchmark_FOUND)
   target_link_libraries(kinematics_bench PRIVATE mecanumd_kinematics mecanumd_config benchmark::benchmark)
   target_compile_definitions(kinematics_bench PRIVATE MECANUMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
+
+# --- control loop timing (core/loop): wake-up latency of the real-time loop ---
+# Not a Google Benchmark: a plain program, always built when the loop exists;
+# bench/loop_vs_cyclictest.sh runs it beside cyclictest.
+if(TARGET mecanumd_loop)
+  add_executable(loop_timing loop_timing.cpp)
+  target_link_libraries(loop_timing PRIVATE mecanumd_loop)
+  target_compile_definitions(loop_timing PRIVATE MECANUMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()

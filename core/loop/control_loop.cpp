@@ -83,6 +83,7 @@ struct ControlLoop::Impl {
   void (*thread_end_hook)(void*){nullptr};
   void* thread_hook_context{nullptr};
   bool drive_stop_result{true};
+  int dma_latency_fd{-1};  // held open while the loop thread runs
 };
 
 void ControlLoop::Impl::RunCycle(double time_s, double dt_s, std::int64_t latency_ns) {
@@ -217,6 +218,7 @@ RealtimeReport ControlLoop::RunThread() {
     throw std::logic_error("ControlLoop::RunThread: needs Start() and cannot follow Step()");
   }
   impl_->state.store(LoopState::kThread);
+  if (impl_->settings.realtime.enabled) impl_->dma_latency_fd = RequestZeroCpuDmaLatency();
   impl_->thread = std::thread([impl = impl_.get()] { impl->ThreadMain(); });
   while (!impl_->thread_ready.load(std::memory_order_acquire)) {
     std::this_thread::sleep_for(std::chrono::microseconds(200));
@@ -225,6 +227,7 @@ RealtimeReport ControlLoop::RunThread() {
   report.sched_fifo = impl_->outcome.sched_fifo;
   report.memory_locked = impl_->outcome.memory_locked;
   report.cpu_pinned = impl_->outcome.cpu_pinned;
+  report.cpu_dma_latency_zero = impl_->dma_latency_fd >= 0;
   report.warning = RealtimeWarning(impl_->settings.realtime, impl_->outcome);
   return report;
 }
@@ -237,6 +240,8 @@ bool ControlLoop::Shutdown(std::chrono::milliseconds timeout) {
     // The loop ramps down at the e-stop deceleration and leaves by itself
     // (within kShutdownRampLimitS).
     impl_->thread.join();
+    ReleaseCpuDmaLatency(impl_->dma_latency_fd);
+    impl_->dma_latency_fd = -1;
   } else if (s == LoopState::kStepping) {
     // Stepping mode: run the same ramp with the nominal period.
     const double dt_s = 1.0 / impl_->settings.rate_hz;
@@ -250,6 +255,18 @@ bool ControlLoop::Shutdown(std::chrono::milliseconds timeout) {
   impl_->state.store(LoopState::kStopped);
   impl_->drive_stop_result = impl_->drive->Stop(timeout);
   return impl_->drive_stop_result;
+}
+
+std::vector<LatencyBin> ControlLoop::LatencyHistogram() const {
+  if (impl_->state.load() == LoopState::kThread) {
+    throw std::logic_error("ControlLoop::LatencyHistogram: the loop thread is running; call it after Shutdown()");
+  }
+  std::vector<LatencyBin> out;
+  const auto& bins = impl_->latency.bins();
+  for (std::size_t b = 0; b < bins.size(); ++b) {
+    if (bins[b] != 0) out.push_back(LatencyBin{LatencyStats::BinLowerUs(b), bins[b]});
+  }
+  return out;
 }
 
 void ControlLoop::SetLoopThreadHookForTesting(void (*before_first_cycle)(void* context), void* context,

@@ -22,6 +22,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace mecanumd {
 
@@ -30,7 +31,14 @@ struct RealtimeReport {
   bool sched_fifo{false};
   bool memory_locked{false};
   bool cpu_pinned{false};
+  bool cpu_dma_latency_zero{false};  ///< /dev/cpu_dma_latency held at 0 us while the thread runs (as cyclictest does)
   std::string warning;  ///< empty when everything asked for was granted
+};
+
+/// One bin of the fine wake-up latency histogram.
+struct LatencyBin {
+  double lower_us{0.0};  ///< bin covers [lower_us, next bin's lower_us); 1 us wide below 4096 us
+  std::uint64_t count{0};
 };
 
 /// Capacity of the command queue (TrySubmit returns false beyond it).
@@ -70,6 +78,11 @@ class ControlLoop {
   [[nodiscard]] double rate_hz() const;
   /// Loop events lost because the event ring was full (also in telemetry).
   [[nodiscard]] std::uint64_t dropped_events() const;
+
+  /// The fine wake-up latency histogram since start, non-empty bins only
+  /// (e.g. for benchmarks that merge runs). Not RT, allocates. Reads loop
+  /// state: call it only after Shutdown() or, in stepping mode, between Step()s.
+  [[nodiscard]] std::vector<LatencyBin> LatencyHistogram() const;
 
   // ---- control of the lifecycle (one non-RT thread) ----
 

@@ -37,6 +37,8 @@ class LatencyStats {
   [[nodiscard]] const LatencySummary& total() const { return total_; }
   [[nodiscard]] const std::array<std::uint64_t, kLatencyBuckets>& histogram() const { return coarse_; }
   [[nodiscard]] std::uint64_t count() const { return count_; }
+  /// The fine histogram since start (see BinOf / BinLowerUs).
+  [[nodiscard]] const std::array<std::uint64_t, kBins>& bins() const { return running_; }
 
   /// Forces the percentiles to be recomputed now (e.g. at the end of a run).
   void Refresh();

@@ -1,10 +1,13 @@
 #include "core/loop/realtime.hpp"
 
+#include <fcntl.h>
 #include <pthread.h>
 #include <sched.h>
 #include <sys/mman.h>
+#include <unistd.h>
 
 #include <cerrno>
+#include <cstdint>
 #include <cstring>
 #include <thread>
 
@@ -56,6 +59,21 @@ RealtimeOutcome ApplyRealtimeSettings(const RealtimeSettings& settings) {
   }
   PrefaultStack(kPrefaultStackBytes);
   return out;
+}
+
+int RequestZeroCpuDmaLatency() {
+  const int fd = open("/dev/cpu_dma_latency", O_WRONLY | O_CLOEXEC);
+  if (fd < 0) return -1;
+  const std::int32_t zero_us = 0;
+  if (write(fd, &zero_us, sizeof zero_us) != static_cast<ssize_t>(sizeof zero_us)) {
+    close(fd);
+    return -1;
+  }
+  return fd;
+}
+
+void ReleaseCpuDmaLatency(int fd) {
+  if (fd >= 0) close(fd);
 }
 
 std::string RealtimeWarning(const RealtimeSettings& settings, const RealtimeOutcome& outcome) {

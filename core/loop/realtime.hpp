@@ -35,6 +35,15 @@ inline constexpr std::size_t kPrefaultStackBytes = 256 * 1024;
 /// Touches `bytes` of the calling thread's stack so the loop never page-faults on it.
 void PrefaultStack(std::size_t bytes);
 
+/// Asks the kernel's PM QoS for a zero CPU wake-up (DMA) latency, as
+/// cyclictest does by default: writes 0 to /dev/cpu_dma_latency and returns
+/// the file descriptor, which must stay open for the request to hold; -1 if
+/// the device is missing or not writable (not an error: deep idle states
+/// then only add wake-up latency). Not RT; call off the loop.
+[[nodiscard]] int RequestZeroCpuDmaLatency();
+/// Ends the request (closes the descriptor; -1 is ignored).
+void ReleaseCpuDmaLatency(int fd);
+
 /// The single warning for what failed and how to grant it; empty when
 /// everything that was asked for was obtained. Not RT.
 [[nodiscard]] std::string RealtimeWarning(const RealtimeSettings& settings, const RealtimeOutcome& outcome);

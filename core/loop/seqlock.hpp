@@ -20,6 +20,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <thread>
 #include <type_traits>
 
 namespace mecanumd {
@@ -44,11 +45,15 @@ class SeqLock {
     sequence_.store(seq + 2, std::memory_order_release);
   }
 
-  /// Any thread. Returns a consistent copy; retries while the writer is
-  /// mid-store (never blocks the writer). No allocation.
+  /// Any thread but the writer. Returns a consistent copy; retries while the
+  /// writer is mid-store, yielding now and then (never blocks the writer).
+  /// No allocation.
   [[nodiscard]] T Load() const {
     std::array<std::uint64_t, kWords> words{};
-    for (;;) {
+    for (unsigned attempt = 1;; ++attempt) {
+      // A writer preempted mid-store (loop at normal priority) must not be
+      // starved by spinning readers on the same CPU.
+      if (attempt % 64 == 0) std::this_thread::yield();
       const std::uint64_t before = sequence_.load(std::memory_order_acquire);
       if ((before & 1U) != 0) continue;
       for (std::size_t i = 0; i < kWords; ++i) words[i] = words_[i].load(std::memory_order_acquire);

@@ -14,6 +14,7 @@ mecanumd_loop_test(loop_pieces_test accel_limit_test.cpp latency_stats_test.cpp)
 mecanumd_loop_test(sim_drive_test sim_drive_test.cpp)
 mecanumd_loop_test(control_loop_test control_loop_test.cpp)
 mecanumd_loop_test(control_loop_thread_test control_loop_thread_test.cpp)
+mecanumd_loop_test(realtime_test realtime_test.cpp)
 
 # Replaces the global operator new/delete: its own binary.
 mecanumd_loop_test(loop_allocation_test loop_allocation_test.cpp)
