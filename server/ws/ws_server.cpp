@@ -50,6 +50,15 @@ constexpr auto kCloseGrace = std::chrono::milliseconds(1000);   // then the TCP 
 constexpr auto kAcceptRetryDelay = std::chrono::milliseconds(100);
 constexpr auto kStopTimeout = std::chrono::seconds(3);
 constexpr std::uint32_t kMaxUpgradeHeaderBytes = 8 * 1024;
+// Messages are read in chunks of this size and their length checked against
+// websocket.max_message_bytes here, not by Beast's read_message_max: Beast's
+// own "message too big" failure closes the socket with the rest of the
+// message unread, so the kernel answers with a reset that can overtake the
+// 1009 close frame. Our check closes with the normal closing handshake (which
+// drains the rest); read_message_max stays as a backstop for frames that
+// declare a size far beyond the limit.
+constexpr std::size_t kReadChunkBytes = 16 * 1024;
+constexpr std::size_t kBackstopFactor = 16;
 // The kernel's send buffer per client. Telemetry is at most ~3 KB x 200 Hz, so
 // this covers a few hundred ms of round trip; a fixed size (instead of the
 // autotuned up-to-4 MiB) bounds kernel memory per client and lets a client
@@ -172,7 +181,7 @@ class Session : public std::enable_shared_from_this<Session> {
   void Shutdown() {
     net::post(ws_.get_executor(), [self = shared_from_this()] {
       if (self->open_) {
-        self->CloseWith(websocket::close_code::going_away, "server stopping", false);
+        self->CloseWith(websocket::close_code::going_away, "server stopping");
       } else {
         self->Abort();
       }
@@ -230,7 +239,7 @@ class Session : public std::enable_shared_from_this<Session> {
     ws_.set_option(timeouts);
     ws_.set_option(websocket::stream_base::decorator(
         [](websocket::response_type& res) { res.set(http::field::server, "mecanumd/" MECANUMD_VERSION); }));
-    ws_.read_message_max(static_cast<std::size_t>(shared_.options.limits.max_message_bytes));
+    ws_.read_message_max(kBackstopFactor * static_cast<std::size_t>(shared_.options.limits.max_message_bytes));
     ws_.auto_fragment(false);
     ws_.text(true);
     ws_.async_accept(request_, beast::bind_front_handler(&Session::OnAccept, shared_from_this()));
@@ -270,19 +279,26 @@ class Session : public std::enable_shared_from_this<Session> {
 
   // ---- reading ----
   void ReadMessage() {
-    ws_.async_read(buffer_, beast::bind_front_handler(&Session::OnRead, shared_from_this()));
+    ws_.async_read_some(buffer_, kReadChunkBytes, beast::bind_front_handler(&Session::OnRead, shared_from_this()));
   }
 
   void OnRead(beast::error_code ec, std::size_t /*bytes*/) {
+    const auto max_bytes = static_cast<std::size_t>(shared_.options.limits.max_message_bytes);
     if (ec) {
       if (ec == websocket::error::message_too_big) {
-        spdlog::info("ws {}: client {} sent a message over {} bytes: closed 1009", peer_, id_, shared_.options.limits.max_message_bytes);
+        spdlog::info("ws {}: client {} declared a message over {} bytes: closed 1009", peer_, id_, max_bytes);
       } else if (!Expected(ec)) {
         spdlog::info("ws {}: client {} read failed: {}", peer_, id_, ec.message());
       }
       return Gone();
     }
     if (closing_) return;
+    if (buffer_.size() > max_bytes) {
+      spdlog::info("ws {}: client {} sent a message over {} bytes: closed 1009", peer_, id_, max_bytes);
+      buffer_ = beast::flat_buffer{};
+      return CloseWith(websocket::close_code::too_big, "message too big");
+    }
+    if (!ws_.is_message_done()) return ReadMessage();
     if (!ws_.got_text()) {
       Queue(ws::ErrorMessage(ws::BinaryFrameError(), nullptr));
     } else {
@@ -352,13 +368,13 @@ class Session : public std::enable_shared_from_this<Session> {
   void CloseForBacklog(const char* why) {
     shared_.closed_backpressure.fetch_add(1, std::memory_order_relaxed);
     spdlog::warn("ws {}: client {} closed (1008): {} ({} bytes queued)", peer_, id_, why, outbox_.queued_bytes());
-    CloseWith(websocket::close_code::policy_error, why, true);
+    CloseWith(websocket::close_code::policy_error, why);
   }
 
   // The closing handshake, queued behind a write in flight (Beast allows one
   // close beside one read and one write); a client that never reads cannot
   // take the close frame, so after kCloseGrace the TCP connection is cut.
-  void CloseWith(websocket::close_code code, const char* reason, bool /*backpressure*/) {
+  void CloseWith(websocket::close_code code, const char* reason) {
     if (closing_ || gone_) return;
     closing_ = true;
     ReleaseCommander();  // the robot stops now, not when the close completes

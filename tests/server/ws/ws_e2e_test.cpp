@@ -1,7 +1,204 @@
-// End to end: the real mecanumd binary, a real WebSocket client and the REST API.
+// End to end: the real mecanumd binary (--port 0 --ws-port 0), a real
+// WebSocket client, and the REST API (cpp-httplib) for comparison.
 #include "tests/server/ws/mecanumd_process.hpp"
 #include "tests/server/ws/ws_test_client.hpp"
 
+#include <httplib.h>
+
 #include <gtest/gtest.h>
 
-int main_placeholder();
+#include <fstream>
+#include <iostream>
+#include <regex>
+#include <thread>
+
+namespace mecanumd::test {
+namespace {
+
+using namespace std::chrono_literals;
+using nlohmann::json;
+
+json PaperConfig() {
+  std::ifstream in(MECANUMD_SOURCE_DIR "/config/paper_mecanum.json");
+  return json::parse(in);
+}
+
+class WsEndToEnd : public ::testing::Test {
+ protected:
+  void Launch(json config) {
+    config_path_ = WriteTempFile(config.dump(2));
+    ASSERT_FALSE(config_path_.empty());
+    ASSERT_TRUE(process_.Start(MECANUMD_BINARY, {"--config", config_path_})) << process_.output();
+    http_ = std::make_unique<httplib::Client>("127.0.0.1", process_.http_port());
+    http_->set_read_timeout(2, 0);
+  }
+  void TearDown() override {
+    process_.Stop();
+    if (!config_path_.empty()) std::remove(config_path_.c_str());
+  }
+
+  json State() {
+    auto res = http_->Get("/api/v1/state");
+    if (!res || res->status != 200) return nullptr;
+    return json::parse(res->body);
+  }
+
+  // A Prometheus sample from /metrics (-1 if absent).
+  double Metric(const std::string& name) {
+    auto res = http_->Get("/metrics");
+    if (!res) return -1;
+    std::smatch m;
+    const std::regex line("\\n" + name + " ([0-9.e+]+)");
+    return std::regex_search(res->body, m, line) ? std::stod(m[1]) : -1;
+  }
+
+  std::unique_ptr<WsTestClient> Connect(WsClientOptions options = {}) {
+    auto c = std::make_unique<WsTestClient>();
+    EXPECT_EQ(c->Connect(process_.ws_port(), options), 101);
+    if (options.read) {
+      EXPECT_TRUE(c->NextOfType("hello"));
+    }
+    return c;
+  }
+
+  MecanumdProcess process_;
+  std::string config_path_;
+  std::unique_ptr<httplib::Client> http_;
+};
+
+TEST_F(WsEndToEnd, TelemetryAt50HzHasExactlyTheFieldsOfRestState) {
+  Launch(PaperConfig());
+  auto c = Connect();
+  c->Send(R"({"type":"subscribe","rate_hz":50,"id":1})");
+  ASSERT_TRUE(c->NextOfType("ack"));
+  std::this_thread::sleep_for(300ms);
+  const auto t0 = Clock::now();
+  std::this_thread::sleep_for(3s);
+  const auto t1 = Clock::now();
+  const double per_s = static_cast<double>(c->CountTelemetry(t0, t1)) / std::chrono::duration<double>(t1 - t0).count();
+  EXPECT_NEAR(per_s, 50.0, 5.0);
+
+  auto telemetry = c->NextOfType("telemetry");
+  ASSERT_TRUE(telemetry);
+  telemetry->erase("type");
+  const json state = State();
+  ASSERT_TRUE(state.is_object());
+  EXPECT_EQ(KeyPaths(*telemetry), KeyPaths(state));
+  EXPECT_GT(Metric("mecanumd_websocket_telemetry_sent_total"), 100);
+}
+
+TEST_F(WsEndToEnd, TwistMovesTheRobotAndClosingTheConnectionStopsIt) {
+  Launch(PaperConfig());
+  auto c = Connect();
+  c->Send(R"({"type":"twist","vx":0.4,"wz":0.2,"id":"go"})");
+  auto ack = c->NextReply();
+  ASSERT_TRUE(ack);
+  ASSERT_EQ((*ack)["type"], "ack") << ack->dump();
+  EXPECT_EQ((*ack)["accepted"], true);
+
+  // Keep commanding (the watchdog is 0.5 s) and watch it move through REST.
+  json s;
+  const auto deadline = Clock::now() + 2s;
+  while (Clock::now() < deadline) {
+    s = State();
+    if (s.is_object() && s["mode"] == "moving" && s["pose"]["x"].get<double>() > 0.05) break;
+    std::this_thread::sleep_for(20ms);
+  }
+  ASSERT_EQ(s["mode"], "moving") << s.dump();
+  EXPECT_GT(s["pose"]["x"].get<double>(), 0.05);
+  EXPECT_GT(s["twist"]["vx"].get<double>(), 0.3);
+
+  c->Close();
+  const auto closed_at = Clock::now();
+  while (Clock::now() - closed_at < 500ms) {
+    s = State();
+    if (s.is_object() && s["reason"] == "commander_disconnected") break;
+    std::this_thread::sleep_for(1ms);
+  }
+  const auto elapsed = Clock::now() - closed_at;
+  EXPECT_EQ(s["reason"], "commander_disconnected") << s.dump();
+  EXPECT_TRUE(s["mode"] == "stopping" || s["mode"] == "idle") << s["mode"];
+  std::cout << "stop seen through REST " << std::chrono::duration<double, std::milli>(elapsed).count() << " ms after close\n";
+  EXPECT_LT(elapsed, 50ms);
+}
+
+TEST_F(WsEndToEnd, ClientsThatNeverReadAreClosedAndMemoryStaysBounded) {
+  json config = PaperConfig();
+  config["websocket"] = {{"backlog_close_s", 1.0}, {"max_clients", 16}};
+  Launch(config);
+  auto healthy = Connect();
+  healthy->Send(R"({"type":"subscribe","rate_hz":50})");
+  // Baseline: the loop's overruns over 3 s with only the healthy client (the
+  // test machine may be busy with other work; what matters is the difference).
+  const auto baseline_0 = State()["loop"]["overruns"].get<std::uint64_t>();
+  std::this_thread::sleep_for(3s);
+  const auto overruns_before = State()["loop"]["overruns"].get<std::uint64_t>();
+  const double baseline_per_s = static_cast<double>(overruns_before - baseline_0) / 3.0;
+  const long rss_before = VmRssKiB(process_.pid()).value_or(-1);
+
+  constexpr int kStuck = 8;
+  std::vector<std::unique_ptr<WsTestClient>> stuck;
+  WsClientOptions o;
+  o.read = false;
+  o.rcvbuf_bytes = 2048;
+  for (int i = 0; i < kStuck; ++i) {
+    stuck.push_back(Connect(o));
+    stuck.back()->Send(R"({"type":"subscribe","rate_hz":200})");
+    // and a stream of requests whose replies it will never read
+    for (int k = 0; k < 200; ++k) stuck.back()->Send(R"({"type":"ping","id":"0123456789abcdef0123456789abcdef"})");
+  }
+  const auto t0 = Clock::now();
+  long rss_peak = rss_before;
+  const auto deadline = Clock::now() + 20s;
+  while (Metric("mecanumd_websocket_clients_closed_backpressure_total") < kStuck && Clock::now() < deadline) {
+    rss_peak = std::max(rss_peak, VmRssKiB(process_.pid()).value_or(0));
+    std::this_thread::sleep_for(50ms);
+  }
+  const auto t1 = Clock::now();
+  EXPECT_EQ(Metric("mecanumd_websocket_clients_closed_backpressure_total"), kStuck);
+  EXPECT_GT(Metric("mecanumd_websocket_telemetry_dropped_total"), 0);
+  const double seconds = std::chrono::duration<double>(t1 - t0).count();
+  const double rate = static_cast<double>(healthy->CountTelemetry(t0, t1)) / seconds;
+  std::cout << kStuck << " stuck clients closed after " << seconds << " s; healthy client " << rate
+            << " msg/s; VmRSS " << rss_before << " -> peak " << rss_peak << " KiB\n";
+  EXPECT_NEAR(rate, 50.0, 5.0);
+  EXPECT_LT(rss_peak - rss_before, 8 * 1024) << "server memory grew by more than 8 MiB";
+  const auto overruns_after = State()["loop"]["overruns"].get<std::uint64_t>();
+  const double during_per_s = static_cast<double>(overruns_after - overruns_before) / seconds;
+  std::cout << "loop overruns/s: baseline " << baseline_per_s << ", with stuck clients " << during_per_s
+            << " (realtime " << State()["loop"]["realtime"] << ")\n";
+  EXPECT_LE(during_per_s, 3.0 * baseline_per_s + 10.0);  // tolerant of a busy test machine
+  EXPECT_FALSE(healthy->closed());
+  // Server side, every stuck connection is gone (its slot freed) once the
+  // close grace has passed. (The stuck clients themselves may take long to
+  // see it: with a 2 KiB receive buffer their kernel drops segments and the
+  // server's TCP backs off its retransmissions; the in-process test checks
+  // the close code with a client that reads promptly.)
+  const auto freed = Clock::now() + 5s;
+  while (Metric("mecanumd_websocket_clients") != 1 && Clock::now() < freed) std::this_thread::sleep_for(50ms);
+  EXPECT_EQ(Metric("mecanumd_websocket_clients"), 1);
+}
+
+TEST_F(WsEndToEnd, TokenFromTheConfigGuardsTheUpgrade) {
+  json config = PaperConfig();
+  config["server"] = {{"token", "e2e-secret"}};
+  Launch(config);
+  WsTestClient none;
+  EXPECT_EQ(none.Connect(process_.ws_port()), 401);
+  WsTestClient query;
+  WsClientOptions q;
+  q.target = "/api/v1/ws?token=e2e-secret";
+  EXPECT_EQ(query.Connect(process_.ws_port(), q), 101);
+  WsTestClient header;
+  WsClientOptions h;
+  h.bearer = "e2e-secret";
+  EXPECT_EQ(header.Connect(process_.ws_port(), h), 101);
+  WsTestClient wrong_path;
+  WsClientOptions p;
+  p.target = "/ws";
+  p.bearer = "e2e-secret";
+  EXPECT_EQ(wrong_path.Connect(process_.ws_port(), p), 404);
+}
+
+}  // namespace
+}  // namespace mecanumd::test

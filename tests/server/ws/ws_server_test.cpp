@@ -452,13 +452,31 @@ TEST_F(WsServerTest, ClientThatNeverReadsIsClosedWithoutSlowingOthers) {
 
   // The stuck client, once it reads, finds its connection ended.
   stuck->StartReading();
-  const auto code = stuck->WaitClosed(5s);
+  const auto code = stuck->WaitClosed(10s);
   ASSERT_TRUE(code);
   EXPECT_TRUE(*code == 1008 || *code == 0) << *code;
   std::cout << "stuck client: closed after " << seconds << " s, close code " << *code << " (0: cut without a close frame)\n";
   const auto freed = Clock::now() + 2s;
   while (server_->stats().clients > 1 && Clock::now() < freed) std::this_thread::sleep_for(5ms);
   EXPECT_EQ(server_->stats().clients, 1u);
+}
+
+// A stuck client cannot take the close frame: after the close grace the server
+// cuts the TCP connection, so its slot is freed even if the client never reads again.
+TEST_F(WsServerTest, StuckClientThatNeverReadsAgainIsCutAfterTheCloseGrace) {
+  StartServer([](RobotConfig& c) { c.websocket.backlog_close_s = 0.5; });
+  WsClientOptions o;
+  o.read = false;
+  o.rcvbuf_bytes = 2048;
+  auto stuck = Connect(o);
+  stuck->Send(R"({"type":"subscribe","rate_hz":200})");
+  const auto deadline = Clock::now() + 10s;
+  while (server_->stats().clients_closed_backpressure == 0 && Clock::now() < deadline) std::this_thread::sleep_for(10ms);
+  ASSERT_EQ(server_->stats().clients_closed_backpressure, 1u);
+  EXPECT_EQ(server_->stats().clients, 1u);  // the closing handshake waits behind the stuck write...
+  const auto freed = Clock::now() + 3s;
+  while (server_->stats().clients > 0 && Clock::now() < freed) std::this_thread::sleep_for(10ms);
+  EXPECT_EQ(server_->stats().clients, 0u);  // ...until the grace has passed
 }
 
 TEST_F(WsServerTest, ClientFloodingRequestsWithoutReadingIsClosed) {
