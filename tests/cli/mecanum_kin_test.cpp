@@ -53,10 +53,19 @@ std::string Quote(const std::string& s) {
   return q + "'";
 }
 
+// A per-process scratch directory, removed when the test program exits.
 std::filesystem::path ScratchDir() {
-  const auto dir = std::filesystem::temp_directory_path() / ("mecanum_kin_test_" + std::to_string(::getpid()));
-  std::filesystem::create_directories(dir);
-  return dir;
+  struct Dir {
+    std::filesystem::path path =
+        std::filesystem::temp_directory_path() / ("mecanum_kin_test_" + std::to_string(::getpid()));
+    Dir() { std::filesystem::create_directories(path); }
+    ~Dir() {
+      std::error_code ignored;
+      std::filesystem::remove_all(path, ignored);
+    }
+  };
+  static const Dir dir;
+  return dir.path;
 }
 
 struct RunResult {
