@@ -68,7 +68,7 @@ stats() {
 echo "# loop_vs_cyclictest: ${rounds} rounds x ${seconds} s, interval ${interval_us} us, SCHED_FIFO ${priority}, mlockall"
 echo "# A: ${loop_cmd[*]} --histogram FILE"
 echo "# B: ${cyclic_cmd[*]}"
-echo "# kernel $(uname -r), $(nproc) CPUs"
+echo "# kernel $(uname -r), $(nproc) CPUs, load average at start: $(cut -d' ' -f1-3 /proc/loadavg)"
 printf '%-8s %-12s %8s %8s %8s %8s\n' round tool p50_us p99_us max_us samples
 for ((r = 1; r <= rounds; r++)); do
   "${loop_cmd[@]}" --histogram "${work}/loop_${r}.hist" > "${work}/loop_${r}.txt"
@@ -79,6 +79,7 @@ for ((r = 1; r <= rounds; r++)); do
   printf '%-8s %-12s %8s %8s %8s %8s\n' "${r}" cyclictest "${p50}" "${p99}" "${max}" "${n}"
 done
 
+echo "# load average at end: $(cut -d' ' -f1-3 /proc/loadavg)"
 read -r lp50 lp99 lmax ln < <(stats "${work}"/loop_*.hist)
 read -r cp50 cp99 cmax cn < <(stats "${work}"/cyclic_*.hist)
 printf '%-8s %-12s %8s %8s %8s %8s\n' all loop "${lp50}" "${lp99}" "${lmax}" "${ln}"

@@ -6,6 +6,7 @@
 #include "core/loop/realtime.hpp"
 #include "core/loop/seqlock.hpp"
 
+#include <pthread.h>
 #include <time.h>
 
 #include <algorithm>
@@ -124,6 +125,7 @@ void ControlLoop::Impl::RunCycle(double time_s, double dt_s, std::int64_t latenc
 }
 
 void ControlLoop::Impl::ThreadMain() {
+  pthread_setname_np(pthread_self(), "mecanumd-loop");  // visible in top -H, ps -L
   outcome = ApplyRealtimeSettings(settings.realtime);
   realtime.store(outcome.sched_fifo, std::memory_order_relaxed);
   if (thread_hook != nullptr) thread_hook(thread_hook_context);
