@@ -18,3 +18,9 @@ if(TARGET mecanumd_loop)
   target_link_libraries(loop_timing PRIVATE mecanumd_loop)
   target_compile_definitions(loop_timing PRIVATE MECANUMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
+
+# --- HTTP (server/, REST helper): mecanumd's GET /api/v1/state vs a bare ---
+# cpp-httplib handler with a same-size body; bench/http_bench.sh runs both
+# under wrk and cyclictest. Plain program, built whenever cpp-httplib is found.
+add_executable(bare_httplib bare_httplib.cpp)
+target_link_libraries(bare_httplib PRIVATE PkgConfig::HTTPLIB Threads::Threads)

@@ -10,6 +10,8 @@
 #include <atomic>
 #include <stdexcept>
 
+#include <sys/socket.h>
+
 namespace mecanumd::server {
 
 using namespace std::chrono_literals;
@@ -65,6 +67,14 @@ void HttpServer::Impl::Setup() {
   server.new_task_queue = [] { return new httplib::ThreadPool(kWorkerThreads); };
   // Without TCP_NODELAY every small reply waits for the peer's delayed ACK (~40 ms).
   server.set_tcp_nodelay(true);
+  // cpp-httplib 0.11.4's default socket options set SO_REUSEPORT, which lets a
+  // second mecanumd bind the same port and silently take half the requests
+  // (commands split between two controllers). SO_REUSEADDR alone still allows
+  // a quick restart, and a port in use fails the bind as it should.
+  server.set_socket_options([](socket_t sock) {
+    int yes = 1;
+    setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof(yes));
+  });
   server.set_payload_max_length(kMaxBodyBytes);
   server.set_read_timeout(kReadTimeout);
   server.set_write_timeout(kWriteTimeout);

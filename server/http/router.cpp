@@ -150,7 +150,8 @@ httplib::Server::Handler Router::Wrap(const std::string& method, const std::stri
     t_current_route = pattern;
     const bool needs_token = access == Access::kDefault && options_.token && (!is_read || options_.protect_reads);
     if (needs_token) {
-      const auto token = BearerToken(req.get_header_value("Authorization"));
+      const std::string authorization = req.get_header_value("Authorization");  // by value: keep it alive
+      const auto token = BearerToken(authorization);
       if (!token || !ConstantTimeEquals(*options_.token, *token)) {
         res.set_header("WWW-Authenticate", "Bearer");
         ReplyError(res, MakeError(401, "unauthorized",

@@ -1,0 +1,125 @@
+#!/usr/bin/env bash
+# HTTP benchmark: mecanumd's GET /api/v1/state against a bare cpp-httplib
+# handler serving the same bytes (bench/bare_httplib.cpp), both release builds
+# with TCP_NODELAY and the same worker count.
+#
+#   bench/http_bench.sh [--seconds S] [--connections C] [--build DIR]
+#
+# 1. Throughput: wrk -t1 -cC -dS, alternated A B A B (mecanumd, bare, ...) so
+#    drifts in machine load hit both alike; prints each run, the means and the
+#    ratio mecanumd / bare (target >= 0.8).
+# 2. One connection: wrk -t1 -c1 --latency on each; p50 and p99 (target p50 < 200 us).
+# 3. The loop under HTTP load: while wrk loads mecanumd, cyclictest (-m -q
+#    -p80 -i1000, the loop's own rate and priority) runs beside it; the loop's
+#    p99 wake-up latency is read from /api/v1/state (loop.latency_us.p99, a
+#    1 s window) once a second, cyclictest's from its 1 us histogram over the
+#    same seconds (target: loop p99 <= 1.2 x cyclictest p99).
+# Needs wrk and rt-tests (scripts/install-deps.sh installs both) and root for
+# SCHED_FIFO. Defaults: 5 s runs, 4 connections, build/release.
+set -euo pipefail
+
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+seconds=5
+connections=4
+build="${root}/build/release"
+while [[ $# -gt 0 ]]; do
+  case "$1" in
+    --seconds) seconds="$2"; shift 2 ;;
+    --connections) connections="$2"; shift 2 ;;
+    --build) build="$2"; shift 2 ;;
+    *) echo "usage: $0 [--seconds S] [--connections C] [--build DIR]" >&2; exit 2 ;;
+  esac
+done
+command -v wrk >/dev/null || { echo "wrk not found (apt-get install wrk)" >&2; exit 1; }
+command -v cyclictest >/dev/null || { echo "cyclictest not found (apt-get install rt-tests)" >&2; exit 1; }
+if [[ ! -d "${build}" ]]; then cmake --preset release -S "${root}" >/dev/null; fi
+cmake --build "${build}" --target mecanumd bare_httplib >/dev/null
+
+work="$(mktemp -d)"
+pids=()
+cleanup() {
+  for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
+  wait 2>/dev/null || true
+  rm -rf "${work}"
+}
+trap cleanup EXIT
+
+wait_port() {  # LOGFILE -> prints the port of "listening http=HOST:PORT"
+  local i
+  for i in $(seq 1 200); do
+    if grep -q 'listening http=' "$1"; then grep -o 'listening http=[^ ]*' "$1" | head -1 | sed 's/.*://'; return; fi
+    sleep 0.05
+  done
+  echo "no listening line in $1" >&2; cat "$1" >&2; exit 1
+}
+
+cd "${root}"
+"${build}/server/mecanumd" --config config/paper_mecanum.json --port 0 --ws-port 0 --log-level warn >"${work}/mecanumd.log" 2>&1 &
+pids+=($!)
+m_port=$(wait_port "${work}/mecanumd.log")
+m_url="http://127.0.0.1:${m_port}/api/v1/state"
+curl -s "${m_url}" >"${work}/state.json"
+"${build}/bench/bare_httplib" --body "${work}/state.json" >"${work}/bare.log" 2>&1 &
+pids+=($!)
+b_port=$(wait_port "${work}/bare.log")
+b_url="http://127.0.0.1:${b_port}/api/v1/state"
+echo "body: $(wc -c <"${work}/state.json") bytes; mecanumd :${m_port}, bare :${b_port}; $(nproc) CPUs; wrk -t1 -c${connections} -d${seconds}s"
+
+rps() { wrk -t1 -c"$1" -d"${seconds}s" "$2" | awk '/^Requests\/sec:/ { print $2 }'; }
+# p50 and p99 in microseconds from wrk --latency's distribution.
+lat() {
+  wrk -t1 -c1 -d"${seconds}s" --latency "$1" | awk '
+    function us(s) { if (s ~ /us$/) return s + 0; if (s ~ /ms$/) return (s + 0) * 1000; if (s ~ /s$/) return (s + 0) * 1e6; return s }
+    $1 == "50%" { p50 = us($2) } $1 == "99%" { p99 = us($2) } END { printf "%.0f %.0f\n", p50, p99 }'
+}
+
+# Warm-up, then A B A B.
+rps "${connections}" "${m_url}" >/dev/null
+rps "${connections}" "${b_url}" >/dev/null
+m_runs=(); b_runs=()
+for round in 1 2; do
+  m=$(rps "${connections}" "${m_url}"); m_runs+=("$m"); echo "run ${round}: mecanumd ${m} req/s"
+  b=$(rps "${connections}" "${b_url}"); b_runs+=("$b"); echo "run ${round}: bare     ${b} req/s"
+done
+m_mean=$(printf '%s\n' "${m_runs[@]}" | awk '{ s += $1 } END { printf "%.0f", s / NR }')
+b_mean=$(printf '%s\n' "${b_runs[@]}" | awk '{ s += $1 } END { printf "%.0f", s / NR }')
+ratio=$(awk -v m="${m_mean}" -v b="${b_mean}" 'BEGIN { printf "%.2f", m / b }')
+
+read -r m_p50 m_p99 < <(lat "${m_url}")
+read -r b_p50 b_p99 < <(lat "${b_url}")
+
+# The loop and cyclictest under the same HTTP load.
+load_s=$((seconds * 2))
+nanosleep_flag=""
+if cyclictest --help 2>&1 | grep -q -- '--nanosleep'; then nanosleep_flag="-n"; fi
+wrk -t1 -c"${connections}" -d"$((load_s + 2))s" "${m_url}" >/dev/null &
+wrk_pid=$!
+sleep 1
+cyclictest -m ${nanosleep_flag} -q -p80 -i1000 -D "${load_s}" -h 20000 >"${work}/cyclic.txt" &
+cyc_pid=$!
+: >"${work}/loop_p99.txt"
+for _ in $(seq 1 "${load_s}"); do
+  sleep 1
+  curl -s "${m_url}" | sed -n 's/.*"latency_us":{\([^}]*\)}.*/\1/p' | sed -n 's/.*"p99":\([0-9.e+-]*\).*/\1/p' >>"${work}/loop_p99.txt"
+done
+wait "${cyc_pid}"
+wait "${wrk_pid}" || true
+loop_p99=$(sort -n "${work}/loop_p99.txt" | awk '{ v[NR] = $1 } END { printf "%.0f", v[int((NR + 1) / 2)] }')
+loop_p99_max=$(sort -n "${work}/loop_p99.txt" | tail -1 | awk '{ printf "%.0f", $1 }')
+cyc_p99=$(awk '
+  /^# Histogram Overflows:/ { over += $4; next } /^#/ { next }
+  NF == 2 { h[$1 + 0] += $2; n += $2 }
+  END { n += over; r = int(0.99 * n); if (r < 0.99 * n) r++; s = 0
+        for (v = 0; v <= 20000; v++) { if (!(v in h)) continue; s += h[v]; if (s >= r) { print v; exit } } print 20000 }' "${work}/cyclic.txt")
+cyc_max=$(awk '/^# Max Latencies:/ { print $4 + 0 }' "${work}/cyclic.txt")
+
+echo
+echo "| measure | mecanumd | bare cpp-httplib | ratio / target |"
+echo "| --- | --- | --- | --- |"
+echo "| GET /api/v1/state throughput, ${connections} connections (mean of 2) | ${m_mean} req/s | ${b_mean} req/s | ${ratio} (>= 0.8) |"
+echo "| one connection p50 | ${m_p50} us | ${b_p50} us | < 200 us |"
+echo "| one connection p99 | ${m_p99} us | ${b_p99} us | |"
+echo
+echo "| under HTTP load (${load_s} s) | loop (mecanumd) | cyclictest | ratio / target |"
+echo "| --- | --- | --- | --- |"
+echo "| wake-up p99 | ${loop_p99} us (median of 1 s windows; worst window ${loop_p99_max} us) | ${cyc_p99} us (max ${cyc_max} us) | $(awk -v l="${loop_p99}" -v c="${cyc_p99}" 'BEGIN { printf "%.2f", (c > 0 ? l / c : 0) }') (<= 1.2) |"

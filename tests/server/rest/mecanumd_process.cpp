@@ -1,0 +1,233 @@
+#include "tests/server/rest/mecanumd_process.hpp"
+
+#include <arpa/inet.h>
+#include <fcntl.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+namespace mecanumd::rest_test {
+
+using nlohmann::json;
+using namespace std::chrono_literals;
+
+namespace {
+
+constexpr auto kStartTimeout = 10s;
+
+std::string ReadFile(const std::string& path) {
+  std::ifstream in(path);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// fork + exec with stdout and stderr to `log_path`.
+int Spawn(const std::vector<std::string>& args, const std::map<std::string, std::string>& env, const std::string& log_path) {
+  std::vector<std::string> argv_storage{BinaryPath()};
+  argv_storage.insert(argv_storage.end(), args.begin(), args.end());
+  const pid_t pid = fork();
+  if (pid < 0) throw std::runtime_error("fork failed");
+  if (pid == 0) {
+    const int fd = open(log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd >= 0) {
+      dup2(fd, STDOUT_FILENO);
+      dup2(fd, STDERR_FILENO);
+      close(fd);
+    }
+    if (chdir(SourceDir().c_str()) != 0) _exit(127);
+    for (const auto& [k, v] : env) setenv(k.c_str(), v.c_str(), 1);
+    std::vector<char*> argv;
+    for (auto& a : argv_storage) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+// Waits for `pid` up to `timeout`; returns the exit code, or -1 after SIGKILL.
+int WaitExit(int pid, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  int status = 0;
+  while (std::chrono::steady_clock::now() < deadline) {
+    const pid_t r = waitpid(pid, &status, WNOHANG);
+    if (r == pid) return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    std::this_thread::sleep_for(10ms);
+  }
+  kill(pid, SIGKILL);
+  waitpid(pid, &status, 0);
+  return -1;
+}
+
+}  // namespace
+
+std::string SourceDir() { return MECANUMD_SOURCE_DIR; }
+std::string BinaryPath() { return MECANUMD_BINARY; }
+
+json DefaultConfig() {
+  std::ifstream in(SourceDir() + "/config/paper_mecanum.json");
+  return json::parse(in);
+}
+
+std::string MakeTempDir() {
+  std::string templ = "/tmp/mecanumd_rest_XXXXXX";
+  if (!mkdtemp(templ.data())) throw std::runtime_error("mkdtemp failed");
+  return templ;
+}
+
+std::string WriteTempConfig(const json& config) {
+  const std::string path = MakeTempDir() + "/config.json";
+  std::ofstream(path) << config.dump(2);
+  return path;
+}
+
+MecanumdProcess::MecanumdProcess(ProcessOptions options) {
+  log_path_ = MakeTempDir() + "/mecanumd.log";
+  std::vector<std::string> args;
+  if (options.config) {
+    args = {"--config", WriteTempConfig(*options.config)};
+  } else {
+    args = {"--config", SourceDir() + "/config/paper_mecanum.json"};
+  }
+  if (options.free_ports) args.insert(args.end(), {"--port", "0", "--ws-port", "0"});
+  args.insert(args.end(), options.extra_args.begin(), options.extra_args.end());
+  pid_ = Spawn(args, options.env, log_path_);
+
+  static const std::regex kListening(R"(listening http=\S+:(\d+) ws=\S+:(\d+))");
+  const auto deadline = std::chrono::steady_clock::now() + kStartTimeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    std::smatch m;
+    const std::string out = Output();
+    if (std::regex_search(out, m, kListening)) {
+      port_ = std::stoi(m[1]);
+      ws_port_ = std::stoi(m[2]);
+      return;
+    }
+    int status = 0;
+    if (waitpid(pid_, &status, WNOHANG) == pid_) {
+      pid_ = -1;
+      throw std::runtime_error("mecanumd exited during start-up:\n" + Output());
+    }
+    std::this_thread::sleep_for(20ms);
+  }
+  Terminate();
+  throw std::runtime_error("mecanumd printed no start-up line within 10 s:\n" + Output());
+}
+
+MecanumdProcess::~MecanumdProcess() {
+  if (pid_ > 0) Terminate();
+}
+
+int MecanumdProcess::Terminate(std::chrono::milliseconds timeout) { return Signal(SIGTERM, timeout); }
+
+int MecanumdProcess::Signal(int signal_number, std::chrono::milliseconds timeout) {
+  if (pid_ <= 0) return -1;
+  kill(pid_, signal_number);
+  const int code = WaitExit(pid_, timeout);
+  pid_ = -1;
+  return code;
+}
+
+httplib::Client MecanumdProcess::Client() const {
+  httplib::Client client("127.0.0.1", port_);
+  client.set_connection_timeout(2s);
+  client.set_read_timeout(5s);
+  client.set_write_timeout(5s);
+  return client;
+}
+
+std::string MecanumdProcess::Output() const { return ReadFile(log_path_); }
+
+RunResult RunToExit(const std::vector<std::string>& args, const std::map<std::string, std::string>& env,
+                    std::chrono::milliseconds timeout) {
+  const std::string log = MakeTempDir() + "/run.log";
+  const int pid = Spawn(args, env, log);
+  RunResult r;
+  r.exit_code = WaitExit(pid, timeout);
+  r.output = ReadFile(log);
+  return r;
+}
+
+namespace {
+JsonReply ToReply(const httplib::Result& result) {
+  JsonReply r;
+  if (!result) {
+    r.status = -1;
+    r.raw = "no reply: " + httplib::to_string(result.error());
+    return r;
+  }
+  r.status = result->status;
+  r.raw = result->body;
+  r.headers = result->headers;
+  r.body = json::parse(result->body, nullptr, /*allow_exceptions=*/false);
+  if (r.body.is_discarded()) r.body = nullptr;
+  return r;
+}
+}  // namespace
+
+JsonReply Get(httplib::Client& client, const std::string& path, const httplib::Headers& headers) {
+  return ToReply(client.Get(path, headers));
+}
+
+JsonReply Send(httplib::Client& client, const std::string& method, const std::string& path, const std::string& body,
+               const std::string& content_type, const httplib::Headers& headers) {
+  httplib::Request req;
+  req.method = method;
+  req.path = path;
+  req.headers = headers;
+  req.body = body;
+  if (!content_type.empty()) req.set_header("Content-Type", content_type);
+  return ToReply(client.send(req));
+}
+
+JsonReply SendJson(httplib::Client& client, const std::string& method, const std::string& path, const json& body,
+                   const httplib::Headers& headers) {
+  return Send(client, method, path, body.is_null() ? std::string() : body.dump(), body.is_null() ? "" : "application/json", headers);
+}
+
+std::string RawExchange(int port, const std::string& bytes, std::chrono::milliseconds wait) {
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  if (fd < 0) return {};
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_port = htons(static_cast<std::uint16_t>(port));
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  std::string reply;
+  if (connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)) == 0) {
+    (void)send(fd, bytes.data(), bytes.size(), MSG_NOSIGNAL);
+    const auto deadline = std::chrono::steady_clock::now() + wait;
+    char buf[4096];
+    while (std::chrono::steady_clock::now() < deadline) {
+      pollfd p{fd, POLLIN, 0};
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+      if (poll(&p, 1, static_cast<int>(std::max<long long>(1, left.count()))) <= 0) break;
+      const ssize_t n = recv(fd, buf, sizeof(buf), 0);
+      if (n <= 0) break;
+      reply.append(buf, static_cast<std::size_t>(n));
+    }
+  }
+  close(fd);
+  return reply;
+}
+
+json WaitForState(httplib::Client& client, const std::function<bool(const json&)>& predicate, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  json state;
+  while (true) {
+    state = Get(client, "/api/v1/state").body;
+    if (predicate(state) || std::chrono::steady_clock::now() >= deadline) return state;
+    std::this_thread::sleep_for(10ms);
+  }
+}
+
+}  // namespace mecanumd::rest_test
