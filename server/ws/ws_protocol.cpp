@@ -1,5 +1,6 @@
 #include "server/ws/ws_protocol.hpp"
 
+#include "server/request_json.hpp"
 #include "server/telemetry_json.hpp"
 
 #include <algorithm>
@@ -15,11 +16,7 @@ using nlohmann::json;
 
 namespace {
 
-// Client messages are small flat objects; deeper documents are refused before
-// anything recursive touches them.
-constexpr int kMaxMessageDepth = 32;
 constexpr std::size_t kMaxIdChars = 128;
-constexpr std::size_t kQuoteChars = 40;
 
 ApiError Error(std::string code, std::string message, std::optional<std::string> field = std::nullopt) {
   ApiError e;
@@ -28,12 +25,6 @@ ApiError Error(std::string code, std::string message, std::optional<std::string>
   e.message = std::move(message);
   e.field = std::move(field);
   return e;
-}
-
-std::string Quote(const json& v) {
-  std::string s = v.dump(-1, ' ', false, json::error_handler_t::replace);
-  if (s.size() > kQuoteChars) s = s.substr(0, kQuoteChars - 3) + "...";
-  return s;
 }
 
 std::string TypeName(const json& v) {
@@ -49,21 +40,6 @@ std::string FormatNumber(double v) {
   std::ostringstream os;
   os << v;
   return os.str();
-}
-
-// Depth of a parsed document, counted with an explicit stack (no recursion on
-// attacker-controlled nesting). The parser itself is bounded by the message size.
-bool DeeperThan(const json& doc, int limit) {
-  std::vector<std::pair<const json*, int>> stack{{&doc, 1}};
-  while (!stack.empty()) {
-    auto [node, depth] = stack.back();
-    stack.pop_back();
-    if (depth > limit) return true;
-    if (node->is_structured()) {
-      for (const json& child : *node) stack.emplace_back(&child, depth + 1);
-    }
-  }
-  return false;
 }
 
 /// Thrown inside the dispatch only; HandleText turns it into the reply.
@@ -126,17 +102,16 @@ Outcome Protocol::HandleText(std::string_view text, SourceId source) const {
   Outcome out;
   json id = nullptr;
   try {
+    // The REST body parser: same depth limit, same errors (invalid_json with
+    // the parser's position, not_finite for a number overflowing a double).
     json msg;
     try {
-      msg = json::parse(text);
-    } catch (const json::exception& e) {  // parse_error, or out_of_range for a number overflowing a double
-      throw DispatchError{Error("invalid_json", std::string("The message is not valid JSON: ") + e.what())};
+      msg = ParseBody(text);
+    } catch (const RequestError& e) {
+      throw DispatchError{e.error()};
     }
     if (!msg.is_object()) {
       throw DispatchError{Error("invalid_body", "A message must be a JSON object with a \"type\", got " + TypeName(msg) + " " + Quote(msg) + ".")};
-    }
-    if (DeeperThan(msg, kMaxMessageDepth)) {
-      throw DispatchError{Error("invalid_body", "The message nests deeper than " + std::to_string(kMaxMessageDepth) + " levels.")};
     }
     if (msg.contains("id")) {
       const json& v = msg.at("id");

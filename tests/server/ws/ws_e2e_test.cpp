@@ -140,7 +140,7 @@ TEST_F(WsEndToEnd, ClientsThatNeverReadAreClosedAndMemoryStaysBounded) {
   std::vector<std::unique_ptr<WsTestClient>> stuck;
   WsClientOptions o;
   o.read = false;
-  o.rcvbuf_bytes = 2048;
+  o.rcvbuf_bytes = 8192;  // small, but not so small that the client kernel's pruning disturbs this machine
   for (int i = 0; i < kStuck; ++i) {
     stuck.push_back(Connect(o));
     stuck.back()->Send(R"({"type":"subscribe","rate_hz":200})");
