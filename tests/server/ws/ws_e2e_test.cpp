@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <iostream>
 #include <regex>
@@ -165,9 +166,12 @@ TEST_F(WsEndToEnd, ClientsThatNeverReadAreClosedAndMemoryStaysBounded) {
   EXPECT_LT(rss_peak - rss_before, 8 * 1024) << "server memory grew by more than 8 MiB";
   const auto overruns_after = State()["loop"]["overruns"].get<std::uint64_t>();
   const double during_per_s = static_cast<double>(overruns_after - overruns_before) / seconds;
-  std::cout << "loop overruns/s: baseline " << baseline_per_s << ", with stuck clients " << during_per_s
-            << " (realtime " << State()["loop"]["realtime"] << ")\n";
-  EXPECT_LE(during_per_s, 3.0 * baseline_per_s + 10.0);  // tolerant of a busy test machine
+  // A quiet window after, too: the machine's own noise is the larger of the two.
+  std::this_thread::sleep_for(3s);
+  const double after_per_s = static_cast<double>(State()["loop"]["overruns"].get<std::uint64_t>() - overruns_after) / 3.0;
+  std::cout << "loop overruns/s: " << baseline_per_s << " before, " << during_per_s << " with stuck clients, " << after_per_s
+            << " after (realtime " << State()["loop"]["realtime"] << ")\n";
+  EXPECT_LE(during_per_s, 3.0 * std::max(baseline_per_s, after_per_s) + 10.0);  // tolerant of a busy test machine
   EXPECT_FALSE(healthy->closed());
   // Server side, every stuck connection is gone (its slot freed) once the
   // close grace has passed. (The stuck clients themselves may take long to

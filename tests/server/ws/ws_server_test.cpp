@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <functional>
 #include <iostream>
 #include <thread>
@@ -453,11 +454,17 @@ TEST_F(WsServerTest, ClientThatNeverReadsIsClosedWithoutSlowingOthers) {
   const double rate = static_cast<double>(healthy->CountTelemetry(t0, t1)) / seconds;
   EXPECT_NEAR(rate, 50.0, 5.0) << "over " << seconds << " s";
   const std::uint64_t during = loop_->ReadTelemetry().loop.overruns - overruns_1;
-  // Scaled to the baseline's 2 s; tolerant of a busy test machine (a shared
-  // 2-vCPU VM already misses a few deadlines a second with nothing running).
-  EXPECT_LE(static_cast<double>(during) * 2.0 / seconds, 3.0 * static_cast<double>(baseline) + 10.0)
-      << "baseline " << baseline << " in 2 s, " << during << " in " << seconds << " s";
-  std::cout << "loop overruns: " << baseline << " in 2 s before, " << during << " in " << seconds << " s with the stuck client\n";
+  // And 2 s after, with the healthy client alone again. The machine's own
+  // noise (a shared 2-vCPU VM misses deadlines now and then with nothing
+  // running) is the larger of the two quiet windows; the stuck client's
+  // period may not be noticeably worse.
+  const std::uint64_t overruns_2 = loop_->ReadTelemetry().loop.overruns;
+  std::this_thread::sleep_for(2s);
+  const std::uint64_t after = loop_->ReadTelemetry().loop.overruns - overruns_2;
+  const double during_per_2s = static_cast<double>(during) * 2.0 / seconds;
+  std::cout << "loop overruns per 2 s: " << baseline << " before, " << during_per_2s << " with the stuck client, " << after
+            << " after\n";
+  EXPECT_LE(during_per_2s, 3.0 * static_cast<double>(std::max(baseline, after)) + 10.0);
   EXPECT_FALSE(healthy->closed());
 
   // The stuck client, once it reads, finds its connection ended.
