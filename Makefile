@@ -27,7 +27,7 @@ test-dev: build
 
 test-tsan: deps
 	cmake --preset tsan >/dev/null
-	cmake --build --preset tsan -j $(JOBS)
+	cmake --build --preset tsan -j $(JOBS) --target loop_tests
 	ctest --preset tsan
 
 test-asan: deps
