@@ -88,6 +88,14 @@ ratio=$(awk -v m="${m_mean}" -v b="${b_mean}" 'BEGIN { printf "%.2f", m / b }')
 read -r m_p50 m_p99 < <(lat "${m_url}")
 read -r b_p50 b_p99 < <(lat "${b_url}")
 
+# "le_us count" per bucket of the loop's latency histogram since start (le null = +Inf).
+loop_hist() {
+  curl -s "${m_url}" | sed -n 's/.*"latency_histogram_us":\[\([^]]*\)\].*/\1/p' |
+    awk -F'},{' '{ for (i = 1; i <= NF; i++) { c = $i; l = $i
+                     sub(/.*"count":/, "", c); sub(/,.*/, "", c); sub(/}.*/, "", c)
+                     sub(/.*"le_us":/, "", l); sub(/[,}].*/, "", l); print l, c } }'
+}
+
 # The loop and cyclictest under the same HTTP load.
 load_s=$((seconds * 2))
 nanosleep_flag=""
@@ -95,16 +103,26 @@ if cyclictest --help 2>&1 | grep -q -- '--nanosleep'; then nanosleep_flag="-n"; 
 wrk -t1 -c"${connections}" -d"$((load_s + 2))s" "${m_url}" >/dev/null &
 wrk_pid=$!
 sleep 1
+loop_hist >"${work}/hist_before.txt"
 cyclictest -m ${nanosleep_flag} -q -p80 -i1000 -D "${load_s}" -h 20000 >"${work}/cyclic.txt" &
 cyc_pid=$!
 : >"${work}/loop_p99.txt"
 for _ in $(seq 1 "${load_s}"); do
   sleep 1
-  curl -s "${m_url}" | sed -n 's/.*"latency_us":{\([^}]*\)}.*/\1/p' | sed -n 's/.*"p99":\([0-9.e+-]*\).*/\1/p' >>"${work}/loop_p99.txt"
+  # (curl's output has no final newline, so the value is echoed on a line of its own)
+  v=$(curl -s "${m_url}" | sed -n 's/.*"latency_us":{\([^}]*\)}.*/\1/p' | sed -n 's/.*"p99":\([0-9.e+-]*\).*/\1/p')
+  echo "$v" >>"${work}/loop_p99.txt"
 done
 wait "${cyc_pid}"
+loop_hist >"${work}/hist_after.txt"
 wait "${wrk_pid}" || true
-loop_p99=$(sort -n "${work}/loop_p99.txt" | awk '{ v[NR] = $1 } END { printf "%.0f", v[int((NR + 1) / 2)] }')
+# The loop's p99 over the whole load from its histogram: the upper edge of the
+# bucket holding the 99th percentile (the buckets are coarse: ..., 100, 150, 200, 300, 500 us).
+loop_p99_hist=$(paste -d' ' "${work}/hist_before.txt" "${work}/hist_after.txt" | awk '
+  { le[NR] = $1; d[NR] = $4 - $2; n += d[NR] }
+  END { r = 0.99 * n; s = 0; for (i = 1; i <= NR; i++) { s += d[i]; if (s >= r) { print (le[i] == "null" ? "inf" : le[i] + 0); exit } } }')
+loop_p99=$(grep . "${work}/loop_p99.txt" | sort -n | awk '{ v[NR] = $1 } END { printf "%.0f", v[int((NR + 1) / 2)] }')
+loop_samples=$(grep -c . "${work}/loop_p99.txt")
 loop_p99_max=$(sort -n "${work}/loop_p99.txt" | tail -1 | awk '{ printf "%.0f", $1 }')
 cyc_p99=$(awk '
   /^# Histogram Overflows:/ { over += $4; next } /^#/ { next }
@@ -122,4 +140,5 @@ echo "| one connection p99 | ${m_p99} us | ${b_p99} us | |"
 echo
 echo "| under HTTP load (${load_s} s) | loop (mecanumd) | cyclictest | ratio / target |"
 echo "| --- | --- | --- | --- |"
-echo "| wake-up p99 | ${loop_p99} us (median of 1 s windows; worst window ${loop_p99_max} us) | ${cyc_p99} us (max ${cyc_max} us) | $(awk -v l="${loop_p99}" -v c="${cyc_p99}" 'BEGIN { printf "%.2f", (c > 0 ? l / c : 0) }') (<= 1.2) |"
+echo "| wake-up p99, whole run (loop: histogram bucket) | <= ${loop_p99_hist} us | ${cyc_p99} us | |"
+echo "| wake-up p99 | ${loop_p99} us (median of ${loop_samples} 1 s windows; worst window ${loop_p99_max} us) | ${cyc_p99} us (max ${cyc_max} us) | $(awk -v l="${loop_p99}" -v c="${cyc_p99}" 'BEGIN { printf "%.2f", (c > 0 ? l / c : 0) }') (<= 1.2) |"

@@ -15,6 +15,7 @@
 #include "server/ws/ws_server.hpp"
 #endif
 
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include <csignal>
@@ -81,8 +82,15 @@ int Serve(const RobotConfig& config, const sigset_t& signals) {
     http.SetWsPort(ws_port);
     store.SetBoundPorts(http.port(), ws_port);
     std::thread http_thread([&http] { http.Run(); });
-    spdlog::info("listening http={}:{} ws={}:{} backend={} config={}", HostForLog(config.server.bind), http.port(),
-                 HostForLog(config.server.bind), ws_port, loop.backend_kind(), config.name);
+    // Scripts and tests parse this line, so it is printed whatever the log level.
+    const std::string listening = fmt::format("listening http={}:{} ws={}:{} backend={} config={}", HostForLog(config.server.bind),
+                                              http.port(), HostForLog(config.server.bind), ws_port, loop.backend_kind(), config.name);
+    if (spdlog::should_log(spdlog::level::info)) {
+      spdlog::info("{}", listening);
+    } else {
+      std::printf("%s\n", listening.c_str());
+      std::fflush(stdout);
+    }
     if (!config.server.token) spdlog::info("no API token set: commands are open to anyone who can reach the port");
 
     int signal_number = 0;

@@ -11,7 +11,7 @@ void HttpMetrics::Count(std::string_view route, std::string_view method, int sta
     if (m == method) label = m;
   }
   std::lock_guard lock(mutex_);
-  ++counts_[std::make_tuple(std::string(route), std::string(label), status)];
+  ++counts_[std::make_tuple(route, label, status)];
 }
 
 std::vector<HttpMetrics::Row> HttpMetrics::Snapshot() const {
@@ -19,7 +19,7 @@ std::vector<HttpMetrics::Row> HttpMetrics::Snapshot() const {
   std::lock_guard lock(mutex_);
   rows.reserve(counts_.size());
   for (const auto& [key, count] : counts_) {
-    rows.push_back(Row{std::get<0>(key), std::get<1>(key), std::get<2>(key), count});
+    rows.push_back(Row{std::string(std::get<0>(key)), std::string(std::get<1>(key)), std::get<2>(key), count});
   }
   return rows;
 }

@@ -21,14 +21,17 @@ class HttpMetrics {
     std::uint64_t count{0};
   };
 
-  /// Counts one answered request. Methods other than the standard ones count as "other".
+  /// Counts one answered request. `route` must outlive this object (a route
+  /// pattern kept by the Router, or a string literal): it is stored as a view,
+  /// so counting allocates only for a new series. Methods other than the
+  /// standard ones count as "other".
   void Count(std::string_view route, std::string_view method, int status);
   /// Every series, sorted by route, method, status.
   [[nodiscard]] std::vector<Row> Snapshot() const;
 
  private:
   mutable std::mutex mutex_;
-  std::map<std::tuple<std::string, std::string, int>, std::uint64_t, std::less<>> counts_;
+  std::map<std::tuple<std::string_view, std::string_view, int>, std::uint64_t> counts_;
 };
 
 }  // namespace mecanumd::server

@@ -162,12 +162,10 @@ void HttpServer::Impl::OnException(const httplib::Request& req, httplib::Respons
 
 void HttpServer::Impl::OnLog(const httplib::Request& req, const httplib::Response& res) {
   std::string_view route = Router::CurrentRoute();
-  std::optional<std::string> matched;
   if (route.empty()) {
     // Errors raised before a route ran (413, 404/405): count them under the
     // pattern the path matches, or "unmatched", never the raw path.
-    matched = router.MatchRoute(req.method, req.path);
-    route = matched ? std::string_view(*matched) : std::string_view("unmatched");
+    route = router.MatchRoute(req.method, req.path).value_or("unmatched");
   }
   metrics.Count(route, req.method, res.status);
   if (spdlog::should_log(spdlog::level::debug)) {

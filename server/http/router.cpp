@@ -2,6 +2,7 @@
 
 #include "server/request_json.hpp"
 
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -127,10 +128,10 @@ std::vector<std::string> Router::AllowedMethods(const std::string& path) const {
   return methods;
 }
 
-std::optional<std::string> Router::MatchRoute(const std::string& method, const std::string& path) const {
+std::optional<std::string_view> Router::MatchRoute(const std::string& method, const std::string& path) const {
   const std::string m = method == "HEAD" ? "GET" : method;
   for (const Entry& e : entries_) {
-    if (e.method == m && std::regex_match(path, e.regex)) return e.fallback ? std::string("static") : e.pattern;
+    if (e.method == m && std::regex_match(path, e.regex)) return e.fallback ? std::string_view("static") : std::string_view(e.pattern);
   }
   return std::nullopt;
 }
@@ -160,7 +161,8 @@ httplib::Server::Handler Router::Wrap(const std::string& method, const std::stri
       }
     }
     if (body != BodyRule::kNone && !req.body.empty() && !IsJsonContentType(req.get_header_value("Content-Type"))) {
-      const std::string got = req.has_header("Content-Type") ? "\"" + req.get_header_value("Content-Type") + "\"" : "none";
+      // fmt, not "\"" + std::string: GCC 12's -O3 -Wrestrict misfires on the latter.
+      const std::string got = req.has_header("Content-Type") ? fmt::format("\"{}\"", req.get_header_value("Content-Type")) : "none";
       ReplyError(res, MakeError(415, "unsupported_media_type", "The body must be sent with Content-Type: application/json (got " + got + ")."));
       return;
     }

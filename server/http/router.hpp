@@ -60,8 +60,9 @@ class Router {
 
   /// Methods registered for `path` ("GET", "POST", ...), for 405 and Allow.
   [[nodiscard]] std::vector<std::string> AllowedMethods(const std::string& path) const;
-  /// The route pattern `method path` matches, if any (for counting errors by route).
-  [[nodiscard]] std::optional<std::string> MatchRoute(const std::string& method, const std::string& path) const;
+  /// The route pattern `method path` matches, if any (for counting errors by
+  /// route); the view stays valid as long as the Router.
+  [[nodiscard]] std::optional<std::string_view> MatchRoute(const std::string& method, const std::string& path) const;
   /// Every registered (method, pattern), in registration order.
   [[nodiscard]] std::vector<std::pair<std::string, std::string>> Routes() const;
 

@@ -4,6 +4,9 @@
 #include "server/http/routes.hpp"
 #include "server/telemetry_json.hpp"
 
+#include <memory>
+#include <mutex>
+
 namespace mecanumd::server {
 
 using nlohmann::json;
@@ -22,6 +25,34 @@ std::string UrlHost(const std::string& address) {
   if (address == "0.0.0.0") return "127.0.0.1";
   return address;
 }
+
+// The state JSON of the newest telemetry, serialised once per loop cycle
+// however many clients poll: the snapshot's seq says whether it changed (same
+// seq, same telemetry, same names), so a hit costs one telemetry read and a
+// string copy instead of building the JSON again.
+class StateCache {
+ public:
+  std::shared_ptr<const std::string> Get(const RouteContext& ctx) {
+    const Telemetry t = ctx.loop.ReadTelemetry();
+    {
+      std::lock_guard lock(mutex_);
+      if (body_ && seq_ == t.seq) return body_;
+    }
+    auto body = std::make_shared<const std::string>(
+        TelemetryToJson(t, *ctx.config.kinematics(), ctx.loop.backend_kind()).dump(-1, ' ', false, json::error_handler_t::replace));
+    std::lock_guard lock(mutex_);
+    if (!body_ || t.seq >= seq_) {
+      seq_ = t.seq;
+      body_ = body;
+    }
+    return body;
+  }
+
+ private:
+  std::mutex mutex_;
+  std::uint64_t seq_{0};
+  std::shared_ptr<const std::string> body_;
+};
 
 }  // namespace
 
@@ -55,8 +86,10 @@ void RegisterStateRoutes(Router& router, const RouteContext& ctx) {
                {"websocket_url", "ws://" + host + ":" + std::to_string(ctx.ws_port.load()) + "/api/v1/ws"}});
   });
 
-  router.Get("/api/v1/state", [&ctx](const HttpRequest&, httplib::Response& res) {
-    ReplyJson(res, 200, TelemetryToJson(ctx.loop.ReadTelemetry(), *ctx.config.kinematics(), ctx.loop.backend_kind()));
+  auto cache = std::make_shared<StateCache>();
+  router.Get("/api/v1/state", [&ctx, cache](const HttpRequest&, httplib::Response& res) {
+    res.status = 200;
+    res.set_content(*cache->Get(ctx), "application/json");
   });
 }
 
