@@ -24,3 +24,12 @@ endif()
 # under wrk and cyclictest. Plain program, built whenever cpp-httplib is found.
 add_executable(bare_httplib bare_httplib.cpp)
 target_link_libraries(bare_httplib PRIVATE PkgConfig::HTTPLIB Threads::Threads)
+
+# --- WebSocket (server/ws, WebSocket helper): N clients subscribed to telemetry ---
+# against a running mecanumd; bench/ws_bench.sh runs 1/10/50/100 clients beside
+# cyclictest. Plain program (a Beast client), built whenever the WebSocket server is.
+if(TARGET mecanumd_ws)
+  add_executable(ws_bench ws_bench.cpp)
+  target_include_directories(ws_bench SYSTEM PRIVATE ${Boost_INCLUDE_DIRS})
+  target_link_libraries(ws_bench PRIVATE nlohmann_json::nlohmann_json Boost::headers PkgConfig::HTTPLIB Threads::Threads)
+endif()
