@@ -36,7 +36,7 @@ test-asan: deps
 	ctest --preset asan -j $(JOBS)
 
 bench: release
-	@echo "see bench/README.md"
+	@echo "benchmarks built in build/release/bench; see bench/README.md"
 
 clean:
 	rm -rf build
