@@ -4,56 +4,6 @@ namespace mecanumd::server {
 
 using nlohmann::json;
 
-std::string_view ModeName(Mode m) {
-  switch (m) {
-    case Mode::kIdle: return "idle";
-    case Mode::kMoving: return "moving";
-    case Mode::kStopping: return "stopping";
-    case Mode::kEStop: return "estop";
-    case Mode::kFault: return "fault";
-  }
-  return "idle";
-}
-
-std::string_view ReasonName(Reason r) {
-  switch (r) {
-    case Reason::kNone: return "";
-    case Reason::kStopRequested: return "stop_requested";
-    case Reason::kWatchdogExpired: return "watchdog_expired";
-    case Reason::kEStopLatched: return "estop_latched";
-    case Reason::kEStopCleared: return "estop_cleared";
-    case Reason::kDriveFault: return "drive_fault";
-    case Reason::kCommanderDisconnected: return "commander_disconnected";
-    case Reason::kShutdown: return "shutdown";
-  }
-  return "";
-}
-
-std::string_view DriveFaultName(DriveFault f) {
-  switch (f) {
-    case DriveFault::kNone: return "";
-    case DriveFault::kStalled: return "stalled";
-    case DriveFault::kEncoderFrozen: return "encoder_frozen";
-    case DriveFault::kDriveError: return "drive_error";
-    case DriveFault::kCommTimeout: return "comm_timeout";
-  }
-  return "";
-}
-
-std::string_view LoopEventName(LoopEventKind k) {
-  switch (k) {
-    case LoopEventKind::kOverrun: return "overrun";
-    case LoopEventKind::kWatchdogFired: return "watchdog_fired";
-    case LoopEventKind::kDriveFault: return "drive_fault";
-    case LoopEventKind::kEStopLatched: return "estop_latched";
-    case LoopEventKind::kEStopCleared: return "estop_cleared";
-    case LoopEventKind::kFaultCleared: return "fault_cleared";
-    case LoopEventKind::kCommandRejected: return "command_rejected";
-    case LoopEventKind::kCommanderLost: return "commander_lost";
-  }
-  return "";
-}
-
 json TwistToJson(const BodyTwist& t) { return {{"vx", t.vx_m_s}, {"vy", t.vy_m_s}, {"wz", t.wz_rad_s}}; }
 
 namespace {

@@ -3,6 +3,7 @@
 // message both come from TelemetryToJson, so they cannot drift apart.
 
 #include "core/kinematics/kinematics.hpp"
+#include "core/loop/names.hpp"
 #include "core/loop/telemetry.hpp"
 
 #include <nlohmann/json.hpp>
@@ -11,10 +12,10 @@
 
 namespace mecanumd::server {
 
-[[nodiscard]] std::string_view ModeName(Mode mode);
-[[nodiscard]] std::string_view ReasonName(Reason reason);        // "" for kNone
-[[nodiscard]] std::string_view DriveFaultName(DriveFault fault); // "" for kNone
-[[nodiscard]] std::string_view LoopEventName(LoopEventKind kind);
+using mecanumd::DriveFaultName;
+using mecanumd::LoopEventName;
+using mecanumd::ModeName;
+using mecanumd::ReasonName;
 
 [[nodiscard]] nlohmann::json TwistToJson(const BodyTwist& twist);
 

@@ -2,6 +2,7 @@
 # itself links no logging library: the real-time path never logs.
 add_library(mecanumd_loop STATIC
   command.cpp
+  names.cpp
   accel_limit.cpp
   latency_stats.cpp
   controller.cpp

@@ -1,33 +1,10 @@
 #include "core/loop/event_logger.hpp"
 
+#include "core/loop/names.hpp"
+
 #include <spdlog/spdlog.h>
 
 namespace mecanumd {
-
-std::string_view ToString(LoopEventKind kind) {
-  switch (kind) {
-    case LoopEventKind::kOverrun: return "overrun";
-    case LoopEventKind::kWatchdogFired: return "watchdog_fired";
-    case LoopEventKind::kDriveFault: return "drive_fault";
-    case LoopEventKind::kEStopLatched: return "estop_latched";
-    case LoopEventKind::kEStopCleared: return "estop_cleared";
-    case LoopEventKind::kFaultCleared: return "fault_cleared";
-    case LoopEventKind::kCommandRejected: return "command_rejected";
-    case LoopEventKind::kCommanderLost: return "commander_lost";
-  }
-  return "unknown";
-}
-
-std::string_view ToString(DriveFault fault) {
-  switch (fault) {
-    case DriveFault::kNone: return "none";
-    case DriveFault::kStalled: return "stalled";
-    case DriveFault::kEncoderFrozen: return "encoder_frozen";
-    case DriveFault::kDriveError: return "drive_error";
-    case DriveFault::kCommTimeout: return "comm_timeout";
-  }
-  return "unknown";
-}
 
 EventLogger::EventLogger(ControlLoop& loop, std::shared_ptr<spdlog::logger> logger)
     : EventLogger(loop, std::move(logger), Options{}) {}
@@ -66,7 +43,7 @@ void EventLogger::Drain(std::chrono::steady_clock::time_point now) {
       case LoopEventKind::kDriveFault:
         logger_->error("loop t={:.3f}s: drive fault on wheel {} ({}); wheels commanded to zero, "
                        "motion resumes after a fault clear",
-                       e.time_s, static_cast<int>(e.wheel), ToString(e.fault));
+                       e.time_s, static_cast<int>(e.wheel), DriveFaultName(e.fault).empty() ? std::string_view("none") : DriveFaultName(e.fault));
         break;
       case LoopEventKind::kWatchdogFired:
         logger_->warn("loop t={:.3f}s: watchdog fired (no command in time); ramping to zero", e.time_s);

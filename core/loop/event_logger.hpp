@@ -20,10 +20,6 @@ class logger;
 
 namespace mecanumd {
 
-/// Human-readable names, for logs and messages.
-[[nodiscard]] std::string_view ToString(LoopEventKind kind);
-[[nodiscard]] std::string_view ToString(DriveFault fault);
-
 class EventLogger {
  public:
   struct Options {

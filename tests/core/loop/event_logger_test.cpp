@@ -2,6 +2,7 @@
 // writes one line per event through spdlog.
 
 #include "core/loop/event_logger.hpp"
+#include "core/loop/names.hpp"
 
 #include "loop_test_support.hpp"
 
@@ -48,10 +49,10 @@ TEST(EventLogger, LogsLoopEventsByNameFromItsOwnThread) {
 }
 
 TEST(EventLogger, NamesEveryEventKindAndFault) {
-  EXPECT_EQ(ToString(LoopEventKind::kWatchdogFired), "watchdog_fired");
-  EXPECT_EQ(ToString(LoopEventKind::kOverrun), "overrun");
-  EXPECT_EQ(ToString(DriveFault::kEncoderFrozen), "encoder_frozen");
-  EXPECT_EQ(ToString(DriveFault::kNone), "none");
+  EXPECT_EQ(LoopEventName(LoopEventKind::kWatchdogFired), "watchdog_fired");
+  EXPECT_EQ(LoopEventName(LoopEventKind::kOverrun), "overrun");
+  EXPECT_EQ(DriveFaultName(DriveFault::kEncoderFrozen), "encoder_frozen");
+  EXPECT_EQ(DriveFaultName(DriveFault::kNone), "");
 }
 
 }  // namespace
