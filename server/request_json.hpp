@@ -45,7 +45,7 @@ inline constexpr double kMaxPositionRequest_m = 1.0e6;
 /// when `body_optional` is true (endpoints whose body may be left out).
 class FieldReader {
  public:
-  FieldReader(const nlohmann::json& body, bool body_optional = false);
+  explicit FieldReader(const nlohmann::json& body, bool body_optional = false);
 
   [[nodiscard]] bool Has(std::string_view key) const;
   /// A finite number with |value| <= max_abs; `fallback` when absent.

@@ -9,7 +9,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <regex>
 #include <sstream>
 #include <stdexcept>
@@ -79,9 +81,25 @@ json DefaultConfig() {
   return json::parse(in);
 }
 
+// Every temporary directory of this test process, removed when it exits.
+struct TempDirs {
+  std::mutex mutex;
+  std::vector<std::string> paths;
+  ~TempDirs() {
+    std::error_code ec;
+    for (const auto& p : paths) std::filesystem::remove_all(p, ec);
+  }
+};
+TempDirs& AllTempDirs() {
+  static TempDirs dirs;
+  return dirs;
+}
+
 std::string MakeTempDir() {
   std::string templ = "/tmp/mecanumd_rest_XXXXXX";
   if (!mkdtemp(templ.data())) throw std::runtime_error("mkdtemp failed");
+  std::lock_guard lock(AllTempDirs().mutex);
+  AllTempDirs().paths.push_back(templ);
   return templ;
 }
 

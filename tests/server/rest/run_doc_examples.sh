@@ -29,6 +29,7 @@ extract() {
   ' "$1"
 }
 
+check_err="$(mktemp)"
 count=0; failed=0
 while IFS=$'\t' read -r -d '' where mode script; do
   count=$((count + 1))
@@ -40,10 +41,10 @@ while IFS=$'\t' read -r -d '' where mode script; do
   verdict="ok"
   if [ $status -ne 0 ]; then
     verdict="exit status $status"
-  elif [ "$mode" = "ok" ] && ! printf '%s' "$output" | "$JSON_CHECK" --no-error 2>/tmp/doc_check.err; then
-    verdict="$(cat /tmp/doc_check.err)"
-  elif [ "$mode" = "error" ] && ! printf '%s' "$output" | "$JSON_CHECK" --error 2>/tmp/doc_check.err; then
-    verdict="$(cat /tmp/doc_check.err)"
+  elif [ "$mode" = "ok" ] && ! printf '%s' "$output" | "$JSON_CHECK" --no-error 2>"$check_err"; then
+    verdict="$(cat "$check_err")"
+  elif [ "$mode" = "error" ] && ! printf '%s' "$output" | "$JSON_CHECK" --error 2>"$check_err"; then
+    verdict="$(cat "$check_err")"
   fi
   if [ "$verdict" != "ok" ]; then
     failed=$((failed + 1))
@@ -54,6 +55,7 @@ while IFS=$'\t' read -r -d '' where mode script; do
   if [ "$PRINT" = "--print" ]; then printf '%s\n\n' "$output"; fi
 done < <(extract README.md; extract docs/api.md)
 
+rm -f "$check_err"
 echo "$count doc examples, $failed failed"
 [ "$count" -ge 10 ] || { echo "expected at least 10 marked examples"; exit 1; }
 [ "$failed" -eq 0 ]

@@ -24,4 +24,5 @@ stop_mecanumd() {
     wait "$SERVER_PID" || { echo "mecanumd exited with $?" >&2; cat "$SERVER_LOG" >&2; }
   fi
   SERVER_PID=""
+  rm -f "${SERVER_LOG:-}"
 }
