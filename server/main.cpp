@@ -48,6 +48,9 @@ int Serve(const RobotConfig& config, const sigset_t& signals) {
   loop.Start();
   const RealtimeReport realtime = loop.RunThread();
   if (!realtime.warning.empty()) spdlog::warn("real-time: {}", realtime.warning);
+  spdlog::info("loop {} Hz, {}, memory {}", config.loop.rate_hz,
+               realtime.sched_fifo ? "SCHED_FIFO priority " + std::to_string(config.loop.realtime.priority) : std::string("normal priority"),
+               realtime.memory_locked ? "locked" : "not locked");
   EventLogger events(loop);
 
   ConfigStore store(config);

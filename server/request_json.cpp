@@ -7,12 +7,6 @@ namespace mecanumd::server {
 
 using nlohmann::json;
 
-namespace {
-
-// Bodies are small flat objects; a deeper document is refused before anything
-// recursive (dump, compare) can touch it.
-constexpr int kMaxBodyDepth = 32;
-
 std::string TypeName(const json& v) {
   if (v.is_number()) return "a number";
   if (v.is_string()) return "a string";
@@ -22,11 +16,18 @@ std::string TypeName(const json& v) {
   return "an object";
 }
 
-std::string FormatLimit(double v) {
+std::string FormatNumber(double v) {
   std::ostringstream os;
   os << v;
   return os.str();
 }
+
+namespace {
+
+// Bodies are small flat objects; a deeper document is refused before anything
+// recursive (dump, compare) can touch it.
+constexpr int kMaxBodyDepth = 32;
+
 
 // A number as JSON would carry it, with infinities and NaN spelled out
 // (nlohmann dumps them as null, which would read as "got null").
@@ -47,7 +48,7 @@ double ReadFiniteNumber(const json& v, const std::string& field, double max_abs)
   }
   if (std::abs(d) > max_abs) {
     throw RequestError(MakeError(400, "out_of_range",
-                                 "Field \"" + field + "\" must be between -" + FormatLimit(max_abs) + " and " + FormatLimit(max_abs) +
+                                 "Field \"" + field + "\" must be between -" + FormatNumber(max_abs) + " and " + FormatNumber(max_abs) +
                                      ", got " + Quote(v) + ".",
                                  field));
   }

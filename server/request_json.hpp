@@ -33,6 +33,10 @@ class RequestError : public std::runtime_error {
 
 /// `value` as the short JSON text quoted in messages ("got ..."), cut at 40 characters.
 [[nodiscard]] std::string Quote(const nlohmann::json& value);
+/// "a number", "a string", ... for messages ("must be a number, got a string").
+[[nodiscard]] std::string TypeName(const nlohmann::json& value);
+/// A limit as a person reads it (shortest form, no trailing zeros).
+[[nodiscard]] std::string FormatNumber(double value);
 
 /// Largest magnitudes a request may give: beyond them the maths would
 /// overflow long before any robot could follow. Bigger finite values are 400 out_of_range.

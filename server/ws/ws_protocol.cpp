@@ -19,27 +19,7 @@ namespace {
 constexpr std::size_t kMaxIdChars = 128;
 
 ApiError Error(std::string code, std::string message, std::optional<std::string> field = std::nullopt) {
-  ApiError e;
-  e.status = 400;
-  e.code = std::move(code);
-  e.message = std::move(message);
-  e.field = std::move(field);
-  return e;
-}
-
-std::string TypeName(const json& v) {
-  if (v.is_number()) return "a number";
-  if (v.is_string()) return "a string";
-  if (v.is_boolean()) return "a boolean";
-  if (v.is_null()) return "null";
-  if (v.is_array()) return "an array";
-  return "an object";
-}
-
-std::string FormatNumber(double v) {
-  std::ostringstream os;
-  os << v;
-  return os.str();
+  return MakeError(400, std::move(code), std::move(message), std::move(field));
 }
 
 /// Thrown inside the dispatch only; HandleText turns it into the reply.
