@@ -5,7 +5,7 @@
 #
 #   bench/loop_vs_cyclictest.sh [--rounds N] [--seconds S] [--loop-timing PATH]
 #
-# Defaults: 4 rounds of 10 s each; loop_timing from build/loop/bench. Needs
+# Defaults: 4 rounds of 10 s each; loop_timing from build/release/bench (cmake --preset release). Needs
 # root (or CAP_SYS_NICE + CAP_IPC_LOCK) for meaningful numbers, and cyclictest
 # from rt-tests. Percentiles of both come from 1 us histograms (cyclictest -h,
 # loop_timing --histogram) with the same rule: the smallest latency whose
@@ -16,7 +16,7 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 rounds=4
 seconds=10
-loop_timing="${root}/build/loop/bench/loop_timing"
+loop_timing="${root}/build/release/bench/loop_timing"
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --rounds) rounds="$2"; shift 2 ;;
