@@ -2,11 +2,13 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <numbers>
 #include <set>
 #include <sstream>
+#include <utility>
 
 namespace mecanumd {
 namespace {
@@ -132,6 +134,41 @@ void ReadWheel(ObjectReader& r, WheelSpec& w, WheelLimits& lim) {
   r.Finish();
 }
 
+// The faults a scripted /drive/sim/faults entry may name (kCommTimeout is the
+// bus's, not the simulator's).
+constexpr std::pair<DriveFault, const char*> kScriptedFaultNames[] = {
+    {DriveFault::kDriveError, "drive_error"}, {DriveFault::kStalled, "stalled"}, {DriveFault::kEncoderFrozen, "encoder_frozen"}};
+
+const char* ScriptedFaultName(DriveFault f) {
+  for (const auto& [fault, name] : kScriptedFaultNames) {
+    if (fault == f) return name;
+  }
+  return "";
+}
+
+void ReadScriptedFault(ObjectReader& r, const std::vector<WheelSpec>& wheels, SimScriptedFault& out) {
+  std::string wheel;
+  r.String("wheel", wheel, true);
+  const auto it = std::find_if(wheels.begin(), wheels.end(), [&](const WheelSpec& w) { return w.name == wheel; });
+  if (it == wheels.end()) {
+    std::string names;
+    for (const WheelSpec& w : wheels) names += (names.empty() ? "" : ", ") + w.name;
+    r.Fail(r.PathOf("wheel"), "must name a wheel (" + names + ")" + Got(json(wheel)));
+  }
+  out.wheel = WheelIndex{static_cast<std::uint8_t>(it - wheels.begin())};
+  std::string fault;
+  r.String("fault", fault, true);
+  const auto f = std::find_if(std::begin(kScriptedFaultNames), std::end(kScriptedFaultNames),
+                              [&](const auto& entry) { return fault == entry.second; });
+  if (f == std::end(kScriptedFaultNames)) {
+    r.Fail(r.PathOf("fault"), "must be one of drive_error, stalled, encoder_frozen" + Got(json(fault)));
+  }
+  out.fault = f->first;
+  r.Number("at_s", out.at_s, 0, INFINITY, false, true);
+  r.Bool("persistent", out.persistent);
+  r.Finish();
+}
+
 void Validate(const RobotConfig& c, const std::string& source) {
   try {
     ValidateLayout(c.wheels);
@@ -206,6 +243,15 @@ RobotConfig ConfigFromJson(const json& j, const std::string& source) {
       s.Integer("encoder_counts_per_rev", c.drive.sim.encoder_counts_per_rev, 0, 1 << 24);
       s.Number("noise_rad_s", c.drive.sim.noise_rad_s, 0, 1000);
       s.Unsigned("seed", c.drive.sim.seed);
+      if (s.Has("faults")) {
+        const json& faults = s.Raw("faults");
+        if (!faults.is_array()) s.Fail("/drive/sim/faults", "must be an array of fault objects" + Got(faults));
+        c.drive.sim.faults.resize(faults.size());
+        for (std::size_t i = 0; i < faults.size(); ++i) {
+          ObjectReader f(faults[i], "/drive/sim/faults/" + std::to_string(i), source);
+          ReadScriptedFault(f, c.wheels, c.drive.sim.faults[i]);
+        }
+      }
       s.Finish();
     }
     d.Finish();
@@ -268,6 +314,20 @@ json ConfigToJson(const RobotConfig& c) {
   }
   json rt = {{"enabled", c.loop.realtime.enabled}, {"priority", c.loop.realtime.priority}, {"cpu", nullptr}};
   if (c.loop.realtime.cpu) rt["cpu"] = *c.loop.realtime.cpu;
+  json sim = {{"time_constant_s", c.drive.sim.time_constant_s},
+              {"max_accel_rad_s2", c.drive.sim.max_accel_rad_s2},
+              {"encoder_counts_per_rev", c.drive.sim.encoder_counts_per_rev},
+              {"noise_rad_s", c.drive.sim.noise_rad_s},
+              {"seed", c.drive.sim.seed}};
+  // Shown only when set: a rehearsal setting, absent from ordinary configs.
+  if (!c.drive.sim.faults.empty()) {
+    json faults = json::array();
+    for (const SimScriptedFault& f : c.drive.sim.faults) {
+      const std::string wheel = f.wheel.value < c.wheels.size() ? c.wheels[f.wheel.value].name : std::to_string(f.wheel.value);
+      faults.push_back({{"wheel", wheel}, {"fault", ScriptedFaultName(f.fault)}, {"at_s", f.at_s}, {"persistent", f.persistent}});
+    }
+    sim["faults"] = faults;
+  }
   return {
       {"name", c.name},
       {"description", c.description},
@@ -279,12 +339,7 @@ json ConfigToJson(const RobotConfig& c) {
       {"loop", {{"rate_hz", c.loop.rate_hz}, {"realtime", rt}}},
       {"drive",
        {{"kind", c.drive.kind},
-        {"sim",
-         {{"time_constant_s", c.drive.sim.time_constant_s},
-          {"max_accel_rad_s2", c.drive.sim.max_accel_rad_s2},
-          {"encoder_counts_per_rev", c.drive.sim.encoder_counts_per_rev},
-          {"noise_rad_s", c.drive.sim.noise_rad_s},
-          {"seed", c.drive.sim.seed}}}}},
+        {"sim", sim}}},
       // The token is a secret: the effective config says only whether one is set.
       {"server",
        {{"bind", c.server.bind},

@@ -2,6 +2,7 @@
 // The robot's configuration: geometry, limits, loop, drive and server settings.
 // Plain values; parsing and validation live in config_json.{hpp,cpp}.
 
+#include "core/drive/drive.hpp"
 #include "core/kinematics/types.hpp"
 #include "core/kinematics/wheel_geometry.hpp"
 
@@ -39,12 +40,23 @@ struct LoopSettings {
   bool operator==(const LoopSettings&) const = default;
 };
 
+/// One scripted fault of the simulated drive (/drive/sim/faults): injected
+/// into `wheel` when the loop time reaches `at_s`, as SimDrive::InjectFault does.
+struct SimScriptedFault {
+  WheelIndex wheel{};                         ///< resolved from the wheel's name by the loader
+  DriveFault fault{DriveFault::kDriveError};  ///< kStalled, kEncoderFrozen or kDriveError
+  double at_s{0.0};                           ///< loop time (s since start), >= 0
+  bool persistent{false};                     ///< true: ClearFaults() cannot clear it
+  bool operator==(const SimScriptedFault&) const = default;
+};
+
 struct SimDriveSettings {
   double time_constant_s{0.02};          ///< first-order velocity response
   double max_accel_rad_s2{400.0};        ///< motor's own acceleration ceiling
   int encoder_counts_per_rev{0};         ///< 0: no quantization
   double noise_rad_s{0.0};               ///< std-dev of speed noise
   std::uint64_t seed{1};
+  std::vector<SimScriptedFault> faults;  ///< scripted fault injection (rehearsals, tests)
   bool operator==(const SimDriveSettings&) const = default;
 };
 

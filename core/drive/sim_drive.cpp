@@ -39,6 +39,15 @@ SimDrive::SimDrive(const SimDriveSettings& settings, std::size_t wheel_count, Si
   if (settings.encoder_counts_per_rev > 0) {
     encoder_step_rad_ = 2.0 * std::numbers::pi / settings.encoder_counts_per_rev;
   }
+  for (const SimScriptedFault& f : settings.faults) {
+    if (f.wheel.value >= wheel_count || !(f.at_s >= 0.0) || f.fault == DriveFault::kNone) {
+      throw std::invalid_argument("SimDrive: a scripted fault needs a wheel below the wheel count, a fault and at_s >= 0");
+    }
+  }
+  scripted_ = settings.faults;
+  std::stable_sort(scripted_.begin(), scripted_.end(),
+                   [](const SimScriptedFault& a, const SimScriptedFault& b) { return a.at_s < b.at_s; });
+  settings_.faults.clear();  // scripted_ is the copy the loop uses
   for (std::size_t i = 0; i < kMaxWheels; ++i) {
     injected_[i].store(DriveFault::kNone, std::memory_order_relaxed);
     persistent_[i].store(false, std::memory_order_relaxed);
@@ -57,7 +66,8 @@ DriveStatus SimDrive::Write(const WheelVector& command_rad_s, double /*time_s*/,
   return AnyReportedFault() ? DriveStatus::kFault : DriveStatus::kOk;
 }
 
-DriveStatus SimDrive::Read(DriveFeedback& feedback, double /*time_s*/, double period_s) {
+DriveStatus SimDrive::Read(DriveFeedback& feedback, double time_s, double period_s) {
+  InjectScriptedFaults(time_s);
   feedback.wheel_count = static_cast<std::uint8_t>(wheel_count_);
   const double dt = period_s > 0.0 ? period_s : 0.0;
   const bool active = active_.load(std::memory_order_acquire);
@@ -142,6 +152,14 @@ void SimDrive::InjectFault(WheelIndex wheel, DriveFault fault, bool persistent) 
   if (wheel.value >= wheel_count_) return;
   persistent_[wheel.value].store(persistent, std::memory_order_release);
   injected_[wheel.value].store(fault, std::memory_order_release);
+}
+
+void SimDrive::InjectScriptedFaults(double time_s) {
+  // No allocation: scripted_ was built at construction; only the cursor moves.
+  while (next_scripted_ < scripted_.size() && scripted_[next_scripted_].at_s <= time_s) {
+    const SimScriptedFault& f = scripted_[next_scripted_++];
+    InjectFault(f.wheel, f.fault, f.persistent);
+  }
 }
 
 double SimDrive::NextGaussian() {

@@ -14,6 +14,9 @@
 // time), freezes its encoder (the measured position stops; reported
 // kEncoderFrozen after the detection time), or raises a drive error
 // (reported at the next Read). Reported faults latch until ClearFaults().
+// Scripted faults (SimDriveSettings::faults, /drive/sim/faults in the config)
+// go through the same injection, once each, at the first Read whose time_s
+// reaches their at_s.
 
 #include "core/config/robot_config.hpp"
 #include "core/drive/drive.hpp"
@@ -22,6 +25,7 @@
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
+#include <vector>
 
 namespace mecanumd {
 
@@ -34,7 +38,8 @@ struct SimFaultSettings {
 class SimDrive final : public Drive {
  public:
   /// `wheel_count` in [1, kMaxWheels]; throws std::invalid_argument otherwise
-  /// or for a negative time constant, acceleration or noise. Not RT.
+  /// or for a negative time constant, acceleration or noise, or a scripted
+  /// fault on a wheel beyond `wheel_count` or at a negative time. Not RT.
   SimDrive(const SimDriveSettings& settings, std::size_t wheel_count, SimFaultSettings faults = {});
 
   [[nodiscard]] std::string_view kind() const override { return "sim"; }
@@ -58,6 +63,7 @@ class SimDrive final : public Drive {
  private:
   [[nodiscard]] double NextGaussian();
   [[nodiscard]] bool AnyReportedFault() const;
+  void InjectScriptedFaults(double time_s);
 
   SimDriveSettings settings_;
   SimFaultSettings fault_settings_;
@@ -74,6 +80,8 @@ class SimDrive final : public Drive {
   std::array<double, kMaxWheels> not_moving_s_{};
   std::array<DriveFault, kMaxWheels> reported_{};
   std::uint64_t rng_state_{0};
+  std::vector<SimScriptedFault> scripted_;  // sorted by at_s; built at construction
+  std::size_t next_scripted_{0};            // first scripted fault not yet injected
 
   // Written by InjectFault (any thread), read by the loop.
   std::array<std::atomic<DriveFault>, kMaxWheels> injected_{};

@@ -180,6 +180,51 @@ TEST(ConfigLoader, RejectsUnknownLogLevel) {
   EXPECT_THAT(ErrorOf(j).what(), HasSubstr("/server/log_level: must be one of"));
 }
 
+TEST(ConfigLoader, ReadsScriptedSimFaultsResolvingTheWheelName) {
+  json j = PaperJson();
+  j["drive"]["sim"]["faults"] = json::array({{{"wheel", "rear_right"}, {"fault", "drive_error"}, {"at_s", 1.5}},
+                                             {{"wheel", "front_left"}, {"fault", "stalled"}, {"at_s", 0}, {"persistent", true}},
+                                             {{"wheel", "rear_left"}, {"fault", "encoder_frozen"}, {"at_s", 2}}});
+  const RobotConfig c = ConfigFromJson(j, "x");
+  ASSERT_EQ(c.drive.sim.faults.size(), 3U);
+  EXPECT_EQ(c.drive.sim.faults[0], (SimScriptedFault{WheelIndex{2}, DriveFault::kDriveError, 1.5, false}));
+  EXPECT_EQ(c.drive.sim.faults[1], (SimScriptedFault{WheelIndex{0}, DriveFault::kStalled, 0.0, true}));
+  EXPECT_EQ(c.drive.sim.faults[2], (SimScriptedFault{WheelIndex{3}, DriveFault::kEncoderFrozen, 2.0, false}));
+  EXPECT_TRUE(ConfigFromJson(PaperJson(), "x").drive.sim.faults.empty());
+}
+
+TEST(ConfigToJson, RoundTripsScriptedSimFaultsByWheelName) {
+  json j = PaperJson();
+  j["drive"]["sim"]["faults"] = json::array({{{"wheel", "front_right"}, {"fault", "encoder_frozen"}, {"at_s", 0.25}, {"persistent", true}}});
+  const RobotConfig c = ConfigFromJson(j, "x");
+  const json dumped = ConfigToJson(c);
+  EXPECT_EQ(dumped["drive"]["sim"]["faults"],
+            json::array({{{"wheel", "front_right"}, {"fault", "encoder_frozen"}, {"at_s", 0.25}, {"persistent", true}}}));
+  EXPECT_EQ(ConfigFromJson(dumped, "dumped"), c);
+  EXPECT_FALSE(ConfigToJson(ConfigFromJson(PaperJson(), "x"))["drive"]["sim"].contains("faults"));
+}
+
+TEST(ConfigLoader, RejectsBadScriptedSimFaultsNamingThePath) {
+  const auto error_with = [](const json& fault) {
+    json j = PaperJson();
+    j["drive"]["sim"]["faults"] = json::array({{{"wheel", "front_left"}, {"fault", "stalled"}, {"at_s", 1}}, fault});
+    return std::string(ErrorOf(j).what());
+  };
+  EXPECT_EQ(error_with({{"wheel", "x"}, {"fault", "stalled"}, {"at_s", 1}}),
+            "config/x.json: /drive/sim/faults/1/wheel: must name a wheel (front_left, front_right, rear_right, rear_left) "
+            "(got \"x\")");
+  EXPECT_EQ(error_with({{"wheel", "rear_left"}, {"fault", "on_fire"}, {"at_s", 1}}),
+            "config/x.json: /drive/sim/faults/1/fault: must be one of drive_error, stalled, encoder_frozen (got \"on_fire\")");
+  EXPECT_EQ(error_with({{"wheel", "rear_left"}, {"fault", "stalled"}, {"at_s", -0.5}}),
+            "config/x.json: /drive/sim/faults/1/at_s: must be >= 0 (got -0.5)");
+  EXPECT_EQ(error_with({{"wheel", "rear_left"}, {"fault", "stalled"}}), "config/x.json: /drive/sim/faults/1/at_s: is required");
+  EXPECT_EQ(error_with({{"wheel", "rear_left"}, {"fault", "stalled"}, {"at_s", 1}, {"when", 2}}),
+            "config/x.json: /drive/sim/faults/1/when: unknown field");
+  json not_array = PaperJson();
+  not_array["drive"]["sim"]["faults"] = {{"wheel", "front_left"}};
+  EXPECT_THAT(ErrorOf(not_array).what(), HasSubstr("/drive/sim/faults: must be an array"));
+}
+
 TEST(LoadConfigFile, NamesTheFileInEveryError) {
   json j = PaperJson();
   j["wheels"][0]["beta_deg"] = 400;

@@ -197,6 +197,57 @@ TEST(SimDrive, ClearFaultsClearsUnlessPersistent) {
   EXPECT_TRUE(drive.ClearFaults());
 }
 
+TEST(SimDrive, ScriptedFaultAppearsAtItsTimeNotBefore) {
+  SimDriveSettings settings = NoLimitSettings();
+  settings.faults = {{WheelIndex{2}, DriveFault::kDriveError, 0.05, false}};
+  SimDrive drive(settings, 4);
+  drive.Start();
+  DriveFeedback fb;
+  for (int i = 0; i < 50; ++i) {  // t = 0 .. 0.049
+    const double t = i * kDt;
+    drive.Write(Constant(0.0), t, kDt);
+    ASSERT_EQ(drive.Read(fb, t, kDt), DriveStatus::kOk) << "t = " << t;
+    ASSERT_EQ(fb.fault[2], DriveFault::kNone) << "t = " << t;
+  }
+  drive.Write(Constant(0.0), 0.05, kDt);
+  EXPECT_EQ(drive.Read(fb, 0.05, kDt), DriveStatus::kFault);
+  EXPECT_EQ(fb.fault[2], DriveFault::kDriveError);
+  // Not persistent: a clear removes it, and it does not come back.
+  EXPECT_TRUE(drive.ClearFaults());
+  drive.Write(Constant(0.0), 0.06, kDt);
+  EXPECT_EQ(drive.Read(fb, 0.06, kDt), DriveStatus::kOk);
+  EXPECT_EQ(fb.fault[2], DriveFault::kNone);
+}
+
+TEST(SimDrive, PersistentScriptedStallSurvivesAClear) {
+  SimDriveSettings settings = NoLimitSettings();
+  settings.faults = {{WheelIndex{1}, DriveFault::kStalled, 0.02, true}};
+  SimFaultSettings detection;
+  detection.detection_s = 0.01;
+  SimDrive drive(settings, 4, detection);
+  drive.Start();
+  DriveFeedback fb = RunDrive(drive, Constant(5.0), 0.02);  // t = 0 .. 0.019
+  EXPECT_EQ(fb.fault[1], DriveFault::kNone);
+  EXPECT_GT(fb.speed_rad_s[1], 1.0);
+  DriveStatus status = DriveStatus::kOk;
+  for (int i = 20; i < 60; ++i) {
+    drive.Write(Constant(5.0), i * kDt, kDt);
+    status = drive.Read(fb, i * kDt, kDt);
+  }
+  EXPECT_EQ(status, DriveStatus::kFault);
+  EXPECT_EQ(fb.fault[1], DriveFault::kStalled);
+  EXPECT_EQ(fb.speed_rad_s[1], 0.0);
+  EXPECT_FALSE(drive.ClearFaults());
+}
+
+TEST(SimDrive, RejectsAScriptedFaultOnAMissingWheel) {
+  SimDriveSettings settings = NoLimitSettings();
+  settings.faults = {{WheelIndex{3}, DriveFault::kDriveError, 0.0, false}};
+  EXPECT_THROW(SimDrive(settings, 3), std::invalid_argument);
+  settings.faults[0] = {WheelIndex{0}, DriveFault::kDriveError, -1.0, false};
+  EXPECT_THROW(SimDrive(settings, 3), std::invalid_argument);
+}
+
 TEST(SimDrive, RejectsBadConstruction) {
   EXPECT_THROW(SimDrive(SimDriveSettings{}, 0), std::invalid_argument);
   EXPECT_THROW(SimDrive(SimDriveSettings{}, kMaxWheels + 1), std::invalid_argument);
