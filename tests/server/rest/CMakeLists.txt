@@ -5,7 +5,6 @@ if(NOT TARGET mecanumd)
 endif()
 
 add_executable(rest_api_test
-  mecanumd_process.cpp
   endpoints_test.cpp
   motion_test.cpp
   malformed_test.cpp
@@ -15,7 +14,7 @@ add_executable(rest_api_test
   command_service_test.cpp
   faults_test.cpp
 )
-target_link_libraries(rest_api_test PRIVATE mecanumd_http PkgConfig::HTTPLIB nlohmann_json::nlohmann_json GTest::gtest_main)
+target_link_libraries(rest_api_test PRIVATE mecanumd_server_test_support mecanumd_http PkgConfig::HTTPLIB nlohmann_json::nlohmann_json GTest::gtest_main)
 target_include_directories(rest_api_test PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(rest_api_test PRIVATE MECANUMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}" MECANUMD_BINARY="$<TARGET_FILE:mecanumd>")
 add_dependencies(rest_api_test mecanumd)

@@ -3,13 +3,13 @@
 // constant-time.
 
 #include "server/http/router.hpp"
-#include "tests/server/rest/mecanumd_process.hpp"
+#include "tests/server/support/mecanumd_process.hpp"
 
 #include <gtest/gtest.h>
 
 #include <thread>
 
-namespace mecanumd::rest_test {
+namespace mecanumd::server_test {
 namespace {
 
 using nlohmann::json;
@@ -141,4 +141,4 @@ TEST(ConstantTimeEquals, TakesTheSameTimeWhereverTheFirstDifferenceIs) {
 }
 
 }  // namespace
-}  // namespace mecanumd::rest_test
+}  // namespace mecanumd::server_test

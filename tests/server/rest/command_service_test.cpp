@@ -7,11 +7,11 @@
 #include "core/loop/control_loop.hpp"
 #include "server/command_service.hpp"
 #include "server/config_store.hpp"
-#include "tests/server/rest/mecanumd_process.hpp"
+#include "tests/server/support/mecanumd_process.hpp"
 
 #include <gtest/gtest.h>
 
-namespace mecanumd::rest_test {
+namespace mecanumd::server_test {
 namespace {
 
 using nlohmann::json;
@@ -67,4 +67,4 @@ TEST(CommandService, MotionRefusedWhileEStoppedNamesTheFix) {
 }
 
 }  // namespace
-}  // namespace mecanumd::rest_test
+}  // namespace mecanumd::server_test

@@ -8,7 +8,7 @@
 #include <numbers>
 #include <set>
 
-namespace mecanumd::rest_test {
+namespace mecanumd::server_test {
 namespace {
 
 using nlohmann::json;
@@ -248,4 +248,4 @@ TEST_F(Endpoints, RootServesTheDashboardPlaceholder) {
 }
 
 }  // namespace
-}  // namespace mecanumd::rest_test
+}  // namespace mecanumd::server_test

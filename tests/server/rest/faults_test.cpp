@@ -2,11 +2,11 @@
 // (/drive/sim/faults): the fault shows in the state, motion is refused while
 // it is active, and faults/clear clears it unless it persists.
 
-#include "tests/server/rest/mecanumd_process.hpp"
+#include "tests/server/support/mecanumd_process.hpp"
 
 #include <gtest/gtest.h>
 
-namespace mecanumd::rest_test {
+namespace mecanumd::server_test {
 namespace {
 
 using nlohmann::json;
@@ -72,4 +72,4 @@ TEST(Faults, ConfigShowsTheScriptedFaultsByWheelName) {
 }
 
 }  // namespace
-}  // namespace mecanumd::rest_test
+}  // namespace mecanumd::server_test

@@ -8,7 +8,7 @@
 
 #include <thread>
 
-namespace mecanumd::rest_test {
+namespace mecanumd::server_test {
 namespace {
 
 using nlohmann::json;
@@ -183,4 +183,4 @@ TEST(MalformedRequest, ServerSurvivesGarbageOnTheSocket) {
 }
 
 }  // namespace
-}  // namespace mecanumd::rest_test
+}  // namespace mecanumd::server_test

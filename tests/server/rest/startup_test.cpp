@@ -1,7 +1,7 @@
 // Start-up and shutdown of the binary: flags, config errors as one clear
 // line, the remote-bind rule, the parseable listening line, signals.
 
-#include "tests/server/rest/mecanumd_process.hpp"
+#include "tests/server/support/mecanumd_process.hpp"
 
 #include <gtest/gtest.h>
 
@@ -9,7 +9,7 @@
 #include <signal.h>
 #include <thread>
 
-namespace mecanumd::rest_test {
+namespace mecanumd::server_test {
 namespace {
 
 using nlohmann::json;
@@ -109,4 +109,4 @@ TEST(Startup, HelpPrintsUsageAndExitsZero) {
 }
 
 }  // namespace
-}  // namespace mecanumd::rest_test
+}  // namespace mecanumd::server_test

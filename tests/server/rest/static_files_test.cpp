@@ -1,13 +1,13 @@
 // The dashboard's static files: served from web_root, never from outside it.
 
-#include "tests/server/rest/mecanumd_process.hpp"
+#include "tests/server/support/mecanumd_process.hpp"
 
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
 
-namespace mecanumd::rest_test {
+namespace mecanumd::server_test {
 namespace {
 
 using nlohmann::json;
@@ -82,4 +82,4 @@ TEST_F(StaticFiles, WritesToStaticPathsAre404NotMethodErrors) {
 }
 
 }  // namespace
-}  // namespace mecanumd::rest_test
+}  // namespace mecanumd::server_test

@@ -1,11 +1,9 @@
 # WebSocket tests (ctest label "ws"): a real Beast client against WsServer
 # in-process and against the real mecanumd binary.
 
-# The client and the process runner, shared with bench/ws_bench. Beast is
-# compiled here once, not in every test file.
+# The Beast test client. Beast is compiled here once, not in every test file.
 add_library(mecanumd_ws_test_support STATIC
   ws_test_client.cpp
-  mecanumd_process.cpp
 )
 target_include_directories(mecanumd_ws_test_support PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(mecanumd_ws_test_support SYSTEM PRIVATE ${Boost_INCLUDE_DIRS})
@@ -23,9 +21,7 @@ gtest_discover_tests(ws_server_test PROPERTIES LABELS ws TIMEOUT 60)
 # End to end against the real binary (built by server/CMakeLists.txt).
 if(TARGET mecanumd)
   add_executable(ws_e2e_test ws_e2e_test.cpp)
-  target_compile_definitions(ws_e2e_test PRIVATE MECANUMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-                                                 MECANUMD_BINARY="$<TARGET_FILE:mecanumd>")
-  target_link_libraries(ws_e2e_test PRIVATE mecanumd_ws_test_support PkgConfig::HTTPLIB GTest::gtest_main Threads::Threads)
+  target_link_libraries(ws_e2e_test PRIVATE mecanumd_ws_test_support mecanumd_server_test_support PkgConfig::HTTPLIB GTest::gtest_main Threads::Threads)
   add_dependencies(ws_e2e_test mecanumd)
   gtest_discover_tests(ws_e2e_test PROPERTIES LABELS ws TIMEOUT 120)
 endif()

@@ -1,6 +1,6 @@
 // End to end: the real mecanumd binary (--port 0 --ws-port 0), a real
 // WebSocket client, and the REST API (cpp-httplib) for comparison.
-#include "tests/server/ws/mecanumd_process.hpp"
+#include "tests/server/support/mecanumd_process.hpp"
 #include "tests/server/ws/ws_test_client.hpp"
 
 #include <httplib.h>
@@ -19,24 +19,14 @@ namespace {
 using namespace std::chrono_literals;
 using nlohmann::json;
 
-json PaperConfig() {
-  std::ifstream in(MECANUMD_SOURCE_DIR "/config/paper_mecanum.json");
-  return json::parse(in);
-}
-
 class WsEndToEnd : public ::testing::Test {
  protected:
   void Launch(json config) {
-    config_path_ = WriteTempFile(config.dump(2));
-    ASSERT_FALSE(config_path_.empty());
-    ASSERT_TRUE(process_.Start(MECANUMD_BINARY, {"--config", config_path_})) << process_.output();
-    http_ = std::make_unique<httplib::Client>("127.0.0.1", process_.http_port());
+    process_ = std::make_unique<server_test::MecanumdProcess>(server_test::ProcessOptions{}.WithConfig(std::move(config)));
+    http_ = std::make_unique<httplib::Client>("127.0.0.1", process_->port());
     http_->set_read_timeout(2, 0);
   }
-  void TearDown() override {
-    process_.Stop();
-    if (!config_path_.empty()) std::remove(config_path_.c_str());
-  }
+  void TearDown() override { process_.reset(); }
 
   json State() {
     auto res = http_->Get("/api/v1/state");
@@ -55,20 +45,19 @@ class WsEndToEnd : public ::testing::Test {
 
   std::unique_ptr<WsTestClient> Connect(WsClientOptions options = {}) {
     auto c = std::make_unique<WsTestClient>();
-    EXPECT_EQ(c->Connect(process_.ws_port(), options), 101);
+    EXPECT_EQ(c->Connect(process_->ws_port(), options), 101);
     if (options.read) {
       EXPECT_TRUE(c->NextOfType("hello"));
     }
     return c;
   }
 
-  MecanumdProcess process_;
-  std::string config_path_;
+  std::unique_ptr<server_test::MecanumdProcess> process_;
   std::unique_ptr<httplib::Client> http_;
 };
 
 TEST_F(WsEndToEnd, TelemetryAt50HzHasExactlyTheFieldsOfRestState) {
-  Launch(PaperConfig());
+  Launch(server_test::DefaultConfig());
   auto c = Connect();
   c->Send(R"({"type":"subscribe","rate_hz":50,"id":1})");
   ASSERT_TRUE(c->NextOfType("ack"));
@@ -89,7 +78,7 @@ TEST_F(WsEndToEnd, TelemetryAt50HzHasExactlyTheFieldsOfRestState) {
 }
 
 TEST_F(WsEndToEnd, TwistMovesTheRobotAndClosingTheConnectionStopsIt) {
-  Launch(PaperConfig());
+  Launch(server_test::DefaultConfig());
   auto c = Connect();
   c->Send(R"({"type":"twist","vx":0.4,"wz":0.2,"id":"go"})");
   auto ack = c->NextReply();
@@ -124,7 +113,7 @@ TEST_F(WsEndToEnd, TwistMovesTheRobotAndClosingTheConnectionStopsIt) {
 }
 
 TEST_F(WsEndToEnd, ClientsThatNeverReadAreClosedAndMemoryStaysBounded) {
-  json config = PaperConfig();
+  json config = server_test::DefaultConfig();
   config["websocket"] = {{"backlog_close_s", 1.0}, {"max_clients", 16}};
   Launch(config);
   auto healthy = Connect();
@@ -135,7 +124,7 @@ TEST_F(WsEndToEnd, ClientsThatNeverReadAreClosedAndMemoryStaysBounded) {
   std::this_thread::sleep_for(3s);
   const auto overruns_before = State()["loop"]["overruns"].get<std::uint64_t>();
   const double baseline_per_s = static_cast<double>(overruns_before - baseline_0) / 3.0;
-  const long rss_before = VmRssKiB(process_.pid()).value_or(-1);
+  const long rss_before = server_test::VmRssKiB(process_->pid()).value_or(-1);
 
   constexpr int kStuck = 8;
   std::vector<std::unique_ptr<WsTestClient>> stuck;
@@ -152,7 +141,7 @@ TEST_F(WsEndToEnd, ClientsThatNeverReadAreClosedAndMemoryStaysBounded) {
   long rss_peak = rss_before;
   const auto deadline = Clock::now() + 20s;
   while (Metric("mecanumd_websocket_clients_closed_backpressure_total") < kStuck && Clock::now() < deadline) {
-    rss_peak = std::max(rss_peak, VmRssKiB(process_.pid()).value_or(0));
+    rss_peak = std::max(rss_peak, server_test::VmRssKiB(process_->pid()).value_or(0));
     std::this_thread::sleep_for(50ms);
   }
   const auto t1 = Clock::now();
@@ -184,24 +173,24 @@ TEST_F(WsEndToEnd, ClientsThatNeverReadAreClosedAndMemoryStaysBounded) {
 }
 
 TEST_F(WsEndToEnd, TokenFromTheConfigGuardsTheUpgrade) {
-  json config = PaperConfig();
+  json config = server_test::DefaultConfig();
   config["server"] = {{"token", "e2e-secret"}};
   Launch(config);
   WsTestClient none;
-  EXPECT_EQ(none.Connect(process_.ws_port()), 401);
+  EXPECT_EQ(none.Connect(process_->ws_port()), 401);
   WsTestClient query;
   WsClientOptions q;
   q.target = "/api/v1/ws?token=e2e-secret";
-  EXPECT_EQ(query.Connect(process_.ws_port(), q), 101);
+  EXPECT_EQ(query.Connect(process_->ws_port(), q), 101);
   WsTestClient header;
   WsClientOptions h;
   h.bearer = "e2e-secret";
-  EXPECT_EQ(header.Connect(process_.ws_port(), h), 101);
+  EXPECT_EQ(header.Connect(process_->ws_port(), h), 101);
   WsTestClient wrong_path;
   WsClientOptions p;
   p.target = "/ws";
   p.bearer = "e2e-secret";
-  EXPECT_EQ(wrong_path.Connect(process_.ws_port(), p), 404);
+  EXPECT_EQ(wrong_path.Connect(process_->ws_port(), p), 404);
 }
 
 }  // namespace

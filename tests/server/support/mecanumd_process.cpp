@@ -1,4 +1,4 @@
-#include "tests/server/rest/mecanumd_process.hpp"
+#include "tests/server/support/mecanumd_process.hpp"
 
 #include <arpa/inet.h>
 #include <fcntl.h>
@@ -17,7 +17,7 @@
 #include <stdexcept>
 #include <thread>
 
-namespace mecanumd::rest_test {
+namespace mecanumd::server_test {
 
 using nlohmann::json;
 using namespace std::chrono_literals;
@@ -76,6 +76,21 @@ int WaitExit(int pid, std::chrono::milliseconds timeout) {
 std::string SourceDir() { return MECANUMD_SOURCE_DIR; }
 std::string BinaryPath() { return MECANUMD_BINARY; }
 
+std::optional<long> VmRssKiB(int pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+  std::string key;
+  while (in >> key) {
+    if (key == "VmRSS:") {
+      long kib = 0;
+      in >> kib;
+      return kib;
+    }
+    std::string rest;
+    std::getline(in, rest);
+  }
+  return std::nullopt;
+}
+
 json DefaultConfig() {
   std::ifstream in(SourceDir() + "/config/paper_mecanum.json");
   return json::parse(in);
@@ -96,7 +111,7 @@ TempDirs& AllTempDirs() {
 }
 
 std::string MakeTempDir() {
-  std::string templ = "/tmp/mecanumd_rest_XXXXXX";
+  std::string templ = "/tmp/mecanumd_test_XXXXXX";
   if (!mkdtemp(templ.data())) throw std::runtime_error("mkdtemp failed");
   std::lock_guard lock(AllTempDirs().mutex);
   AllTempDirs().paths.push_back(templ);
@@ -248,4 +263,4 @@ json WaitForState(httplib::Client& client, const std::function<bool(const json&)
   }
 }
 
-}  // namespace mecanumd::rest_test
+}  // namespace mecanumd::server_test

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-namespace mecanumd::rest_test {
+namespace mecanumd::server_test {
 
 /// The repository root (for config/ presets and docs).
 std::string SourceDir();
@@ -45,6 +45,7 @@ class MecanumdProcess {
   MecanumdProcess(const MecanumdProcess&) = delete;
   MecanumdProcess& operator=(const MecanumdProcess&) = delete;
 
+  [[nodiscard]] int pid() const { return pid_; }
   [[nodiscard]] int port() const { return port_; }
   [[nodiscard]] int ws_port() const { return ws_port_; }
   [[nodiscard]] std::string url() const { return "http://127.0.0.1:" + std::to_string(port_); }
@@ -63,6 +64,9 @@ class MecanumdProcess {
   int ws_port_{0};
   std::string log_path_;
 };
+
+/// VmRSS of `pid` in KiB, from /proc (nullopt if unreadable).
+[[nodiscard]] std::optional<long> VmRssKiB(int pid);
 
 /// Result of running a process to completion.
 struct RunResult {
@@ -95,4 +99,4 @@ std::string RawExchange(int port, const std::string& bytes, std::chrono::millise
 nlohmann::json WaitForState(httplib::Client& client, const std::function<bool(const nlohmann::json&)>& predicate,
                             std::chrono::milliseconds timeout);
 
-}  // namespace mecanumd::rest_test
+}  // namespace mecanumd::server_test
