@@ -61,12 +61,7 @@ TEST_F(WsEndToEnd, TelemetryAt50HzHasExactlyTheFieldsOfRestState) {
   auto c = Connect();
   c->Send(R"({"type":"subscribe","rate_hz":50,"id":1})");
   ASSERT_TRUE(c->NextOfType("ack"));
-  std::this_thread::sleep_for(300ms);
-  const auto t0 = Clock::now();
-  std::this_thread::sleep_for(3s);
-  const auto t1 = Clock::now();
-  const double per_s = static_cast<double>(c->CountTelemetry(t0, t1)) / std::chrono::duration<double>(t1 - t0).count();
-  EXPECT_NEAR(per_s, 50.0, 5.0);
+  EXPECT_NEAR(c->MeasureTelemetryRate(300ms, 3s), 50.0, 5.0);
 
   auto telemetry = c->NextOfType("telemetry");
   ASSERT_TRUE(telemetry);

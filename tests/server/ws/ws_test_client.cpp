@@ -187,6 +187,14 @@ std::optional<nlohmann::json> WsTestClient::NextReply(std::chrono::milliseconds 
   return impl_->NextMatching(timeout, [](const nlohmann::json& j) { return !(j.is_object() && j.value("type", "") == "telemetry"); });
 }
 
+double WsTestClient::MeasureTelemetryRate(std::chrono::milliseconds settle, std::chrono::milliseconds window) const {
+  std::this_thread::sleep_for(settle);
+  const auto t0 = Clock::now();
+  std::this_thread::sleep_for(window);
+  const auto t1 = Clock::now();
+  return static_cast<double>(CountTelemetry(t0, t1)) / std::chrono::duration<double>(t1 - t0).count();
+}
+
 std::size_t WsTestClient::CountTelemetry(Clock::time_point from, Clock::time_point to) const {
   std::lock_guard lock(impl_->mutex);
   std::size_t n = 0;

@@ -60,6 +60,8 @@ class WsTestClient {
 
   /// Telemetry messages received in [from, to).
   [[nodiscard]] std::size_t CountTelemetry(Clock::time_point from, Clock::time_point to) const;
+  /// Waits `settle`, then returns the telemetry messages per second received over the next `window`.
+  [[nodiscard]] double MeasureTelemetryRate(std::chrono::milliseconds settle, std::chrono::milliseconds window) const;
   [[nodiscard]] std::size_t telemetry_count() const;
   /// Every message received so far (with keep_messages).
   [[nodiscard]] std::vector<WsMessage> Messages() const;
