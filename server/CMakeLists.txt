@@ -7,6 +7,8 @@ add_library(mecanumd_edge STATIC
   request_json.cpp
   command_service.cpp
   config_store.cpp
+  edge/auth.cpp
+  edge/edge_policy.cpp
 )
 target_include_directories(mecanumd_edge PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(mecanumd_edge PUBLIC mecanumd_kinematics mecanumd_config nlohmann_json::nlohmann_json)

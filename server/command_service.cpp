@@ -39,10 +39,14 @@ std::string FaultedWheels(const Telemetry& t, const ChassisKinematics& kinematic
 
 // Motion is refused while e-stopped or faulted: the loop would refuse it too,
 // but the caller deserves to hear why.
-std::optional<ApiError> MotionConflict(const Telemetry& t, const ChassisKinematics& kinematics) {
-  if (t.estop || t.mode == Mode::kEStop) {
-    return MakeError(409, "estop_latched", "The e-stop is latched; clear it with DELETE /api/v1/estop before sending motion.");
-  }
+ApiError EStopLatched() {
+  return MakeError(409, "estop_latched", "The e-stop is latched; clear it with DELETE /api/v1/estop before sending motion.");
+}
+
+// The e-stop is decided on the loop's latch, not on telemetry (which lags a
+// cycle), so a reply never contradicts an e-stop or a clear already answered.
+std::optional<ApiError> MotionConflict(const ControlLoop& loop, const Telemetry& t, const ChassisKinematics& kinematics) {
+  if (loop.estop_latched()) return EStopLatched();
   if (t.mode == Mode::kFault) {
     return MakeError(409, "fault_active",
                      "A drive fault is active" + FaultedWheels(t, kinematics) +
@@ -80,7 +84,7 @@ Result<MotionReply> CommandService::Twist(const json& body, SourceId source) {
   }
   const auto kinematics = config_.kinematics();
   const Telemetry t = loop_.ReadTelemetry();
-  if (auto conflict = MotionConflict(t, *kinematics)) return *conflict;
+  if (auto conflict = MotionConflict(loop_, t, *kinematics)) return *conflict;
 
   // The preview uses the heading the loop has now; the loop itself re-applies
   // H(phi) every cycle for a world-frame twist.
@@ -94,6 +98,9 @@ Result<MotionReply> CommandService::Twist(const json& body, SourceId source) {
   command.twist = {request.wz, request.vx, request.vy};
   command.source = source;
   if (!loop_.TrySubmit(command)) return QueueFull();
+  // An e-stop answered while this command was on its way: the loop applies
+  // the latch before it drains the queue, so it will refuse this one too.
+  if (loop_.estop_latched()) return EStopLatched();
   return MotionReply{saturated.wheels.wheel_speed_rad_s, saturated.wheels.scale, saturated.twist};
 }
 
@@ -108,7 +115,7 @@ Result<MotionReply> CommandService::Wheels(const json& body, SourceId source) {
     return e.error();
   }
   const Telemetry t = loop_.ReadTelemetry();
-  if (auto conflict = MotionConflict(t, *kinematics)) return *conflict;
+  if (auto conflict = MotionConflict(loop_, t, *kinematics)) return *conflict;
 
   const SaturatedWheelSpeeds saturated = DesaturateWheelSpeeds(wheel_speed_rad_s, kinematics->max_wheel_speed_rad_s());
   Command command;
@@ -119,14 +126,21 @@ Result<MotionReply> CommandService::Wheels(const json& body, SourceId source) {
   }
   command.source = source;
   if (!loop_.TrySubmit(command)) return QueueFull();
+  if (loop_.estop_latched()) return EStopLatched();
   return MotionReply{saturated.wheel_speed_rad_s, saturated.scale, kinematics->Forward(saturated.wheel_speed_rad_s).twist};
 }
 
 Result<Ok> CommandService::Stop(SourceId source) { return Submit(loop_, CommandKind::kStop, source); }
 
-Result<Ok> CommandService::EStop(SourceId source) { return Submit(loop_, CommandKind::kEStop, source); }
+Result<Ok> CommandService::EStop(SourceId /*source*/) {
+  loop_.RequestEStop();  // never queued, never refused
+  return Ok{};
+}
 
-Result<Ok> CommandService::EStopClear(SourceId source) { return Submit(loop_, CommandKind::kEStopClear, source); }
+Result<Ok> CommandService::EStopClear(SourceId /*source*/) {
+  loop_.RequestEStopClear();
+  return Ok{};
+}
 
 Result<Ok> CommandService::FaultsClear(SourceId source) {
   const Telemetry before = loop_.ReadTelemetry();

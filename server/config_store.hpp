@@ -28,9 +28,17 @@ class ConfigStore {
   /// Kinematics with the current (possibly patched) speed limits.
   [[nodiscard]] std::shared_ptr<const ChassisKinematics> kinematics() const;
   [[nodiscard]] LiveLimits live_limits() const;
+  /// The safety envelope: the live limits of the config read at start-up. A
+  /// patch may tighten limits and restore them up to it, never beyond.
+  [[nodiscard]] const LiveLimits& envelope() const { return envelope_; }
+  /// {"wheels":[{"name","max_wheel_speed_rad_s","max_accel_rad_s2"}],"limits":{...}} of envelope().
+  [[nodiscard]] nlohmann::json EnvelopeJson() const;
+  /// The effective config JSON with "envelope" added (GET /api/v1/config).
+  [[nodiscard]] nlohmann::json ConfigJson() const;
 
   /// Validates a partial config; 400 for invalid values, 409 naming the field
-  /// for start-only fields; on success submits kSetLimits to the loop and
+  /// for start-only fields, 422 outside_envelope for a limit past the
+  /// start-up envelope; on success submits kSetLimits to the loop and
   /// returns the new effective config JSON. Nothing changes on error.
   [[nodiscard]] std::variant<nlohmann::json, ApiError> Patch(const nlohmann::json& patch, ControlLoop& loop);
 
@@ -42,6 +50,8 @@ class ConfigStore {
   mutable std::mutex mutex_;
   RobotConfig config_;
   std::shared_ptr<const ChassisKinematics> kinematics_;
+  const LiveLimits envelope_;
+  const std::vector<std::string> wheel_names_;
 };
 
 }  // namespace mecanumd::server

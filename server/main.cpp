@@ -9,6 +9,7 @@
 #include "core/loop/event_logger.hpp"
 #include "server/command_service.hpp"
 #include "server/config_store.hpp"
+#include "server/edge/edge_policy.hpp"
 #include "server/http/http_server.hpp"
 #include "server/options.hpp"
 #if MECANUMD_HAVE_WS
@@ -50,11 +51,16 @@ int Serve(const RobotConfig& config, const sigset_t& signals) {
   if (!realtime.warning.empty()) spdlog::warn("real-time: {}", realtime.warning);
   spdlog::info("loop {} Hz, {}, memory {}", config.loop.rate_hz,
                realtime.sched_fifo ? "SCHED_FIFO priority " + std::to_string(config.loop.realtime.priority) : std::string("normal priority"),
-               realtime.memory_locked ? "locked" : "not locked");
+               realtime.memory_locked ? fmt::format("locked ({:.1f} MiB mapped at start-up; later allocations are not locked)",
+                                                    static_cast<double>(realtime.locked_bytes) / (1024.0 * 1024.0))
+                                      : std::string("not locked"));
   EventLogger events(loop);
 
   ConfigStore store(config);
   CommandService commands(loop, store);
+  // One Host/Origin policy for REST and the WebSocket; the HTTP port is set
+  // again once bound (--port 0).
+  EdgePolicy edge = EdgePolicy::ForThisMachine(config.server.allowed_hosts, config.server.allowed_origins, config.server.port);
   int exit_code = 0;
   try {
     HttpServerOptions http_options;
@@ -64,17 +70,20 @@ int Serve(const RobotConfig& config, const sigset_t& signals) {
     http_options.token = config.server.token;
     http_options.protect_reads = config.server.protect_reads;
     http_options.web_root = config.server.web_root;
+    http_options.edge = &edge;
 #if MECANUMD_HAVE_WS
     WsServerOptions ws_options;
     ws_options.bind = config.server.bind;
     ws_options.port = config.server.ws_port;
     ws_options.token = config.server.token;
     ws_options.limits = config.websocket;
+    ws_options.edge = &edge;
     WsServer ws(ws_options, loop, commands, store);
     http_options.ws_stats = [&ws] { return ws.stats(); };
 #endif
     HttpServer http(http_options, loop, commands, store);
     http.Bind();
+    edge.SetHttpPort(http.port());
     int ws_port = 0;
 #if MECANUMD_HAVE_WS
     ws.Start();
@@ -137,8 +146,7 @@ int main(int argc, char** argv) {
   RobotConfig config;
   try {
     config = LoadConfigFile(options.config_path);
-    const char* env_token = std::getenv(kTokenEnvVar);
-    config = ApplyOptions(std::move(config), options, env_token ? std::optional<std::string>(env_token) : std::nullopt);
+    config = ApplyOptions(std::move(config), options, ReadEnvironment());
   } catch (const ConfigError& e) {
     std::fprintf(stderr, "mecanumd: %s\n", e.what());
     return 1;

@@ -1,9 +1,15 @@
 #include "server/options.hpp"
 
+#include "core/config/config_json.hpp"
+
 #include <arpa/inet.h>
 
+#include <algorithm>
 #include <array>
 #include <charconv>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
 
 namespace mecanumd::server {
 
@@ -33,23 +39,85 @@ std::string ParseAddress(const std::string& text) {
   throw OptionsError("--bind: must be an IPv4 or IPv6 address, or localhost (got \"" + text + "\")");
 }
 
+// Splits "a, b,c" into trimmed, non-empty items.
+std::vector<std::string> SplitList(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    const auto first = item.find_first_not_of(" \t");
+    if (first == std::string::npos) continue;
+    const auto last = item.find_last_not_of(" \t");
+    out.push_back(item.substr(first, last - first + 1));
+  }
+  return out;
+}
+
+void AddChecked(std::vector<std::string>& list, const std::vector<std::string>& items, const std::string& where,
+                std::string (*rule)(const std::string&)) {
+  for (const auto& item : items) {
+    if (const std::string broken = rule(item); !broken.empty()) {
+      throw OptionsError(where + ": \"" + item + "\" " + broken);
+    }
+    if (std::find(list.begin(), list.end(), item) == list.end()) list.push_back(item);
+  }
+}
+
+std::string ReadTokenFile(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw OptionsError(std::string(kTokenFileEnvVar) + ": cannot read the token file \"" + path + "\"");
+  std::stringstream content;
+  content << in.rdbuf();
+  std::string token = content.str();
+  while (!token.empty() && (token.back() == '\n' || token.back() == '\r' || token.back() == ' ')) token.pop_back();
+  if (token.empty()) throw OptionsError(std::string(kTokenFileEnvVar) + ": the token file \"" + path + "\" is empty");
+  if (token.find_first_of("\r\n") != std::string::npos) {
+    throw OptionsError(std::string(kTokenFileEnvVar) + ": the token file \"" + path + "\" must hold one line");
+  }
+  return token;
+}
+
+std::optional<std::string> Env(const char* name) {
+  const char* value = std::getenv(name);
+  if (value == nullptr) return std::nullopt;
+  return std::string(value);
+}
+
 }  // namespace
+
+Environment ReadEnvironment() {
+  Environment env;
+  env.token = Env(kTokenEnvVar);
+  env.token_file = Env(kTokenFileEnvVar);
+  env.allowed_hosts = Env(kAllowedHostsEnvVar);
+  env.allowed_origins = Env(kAllowedOriginsEnvVar);
+  return env;
+}
 
 std::string Usage() {
   return "usage: mecanumd [--config FILE] [--bind ADDR] [--port N] [--ws-port N] [--log-level LEVEL]\n"
-         "                [--allow-remote-without-token]\n"
+         "                [--allowed-host NAME]... [--allowed-origin ORIGIN]... [--allow-remote-without-token]\n"
          "\n"
          "  --config FILE     robot config (default config/paper_mecanum.json: simulated drive)\n"
          "  --bind ADDR       listen address for HTTP and WebSocket (default 127.0.0.1)\n"
          "  --port N          HTTP port (default 8080; 0 picks a free port)\n"
          "  --ws-port N       WebSocket port (default 8081; 0 picks a free port)\n"
          "  --log-level L     trace, debug (logs every request), info, warn, error, critical, off\n"
+         "  --allowed-host NAME\n"
+         "                    also answer to this host name (besides IP addresses, localhost and the\n"
+         "                    machine's names); repeatable; the guard against DNS rebinding\n"
+         "  --allowed-origin ORIGIN\n"
+         "                    also let web pages from ORIGIN (http[s]://HOST[:PORT]) send commands and\n"
+         "                    open the WebSocket; repeatable\n"
          "  --allow-remote-without-token\n"
          "                    permit a non-loopback --bind without an API token\n"
          "  --help, --version\n"
          "\n"
-         "The API token is read from the config (server.token) or the environment\n"
-         "variable MECANUMD_TOKEN (which wins). Flags override the config file.\n"
+         "The API token is read from the environment variable MECANUMD_TOKEN, else from\n"
+         "the file named by MECANUMD_TOKEN_FILE (a mounted secret), else from the config\n"
+         "(server.token). MECANUMD_ALLOWED_HOSTS and MECANUMD_ALLOWED_ORIGINS (comma-\n"
+         "separated) add to server.allowed_hosts and server.allowed_origins, as the\n"
+         "flags do. Flags override the config file.\n"
          "The start-up line \"listening http=ADDR:PORT ws=ADDR:PORT\" gives the bound ports.\n";
 }
 
@@ -75,6 +143,15 @@ Options ParseOptions(const std::vector<std::string>& args) {
     else if (flag == "--port") o.port = ParsePort(flag, value());
     else if (flag == "--ws-port") o.ws_port = ParsePort(flag, value());
     else if (flag == "--log-level") o.log_level = ParseLogLevel(value());
+    else if (flag == "--allowed-host") {
+      const std::string host = value();
+      if (const std::string broken = AllowedHostRule(host); !broken.empty()) throw OptionsError(flag + ": \"" + host + "\" " + broken);
+      o.allowed_hosts.push_back(host);
+    } else if (flag == "--allowed-origin") {
+      const std::string origin = value();
+      if (const std::string broken = AllowedOriginRule(origin); !broken.empty()) throw OptionsError(flag + ": \"" + origin + "\" " + broken);
+      o.allowed_origins.push_back(origin);
+    }
     else if (flag == "--allow-remote-without-token") { no_value(); o.allow_remote_without_token = true; }
     else if (flag == "--help" || flag == "-h") { no_value(); o.help = true; }
     else if (flag == "--version") { no_value(); o.version = true; }
@@ -91,13 +168,23 @@ bool IsLoopback(const std::string& address) {
   return false;
 }
 
-RobotConfig ApplyOptions(RobotConfig config, const Options& o, const std::optional<std::string>& env_token) {
+RobotConfig ApplyOptions(RobotConfig config, const Options& o, const Environment& env) {
   if (o.bind) config.server.bind = *o.bind;
   if (o.port) config.server.port = *o.port;
   if (o.ws_port) config.server.ws_port = *o.ws_port;
   if (o.log_level) config.server.log_level = *o.log_level;
   if (o.allow_remote_without_token) config.server.allow_remote_without_token = true;
-  if (env_token && !env_token->empty()) config.server.token = *env_token;
+  if (env.token && !env.token->empty()) {
+    config.server.token = *env.token;
+  } else if (env.token_file && !env.token_file->empty()) {
+    config.server.token = ReadTokenFile(*env.token_file);
+  }
+  AddChecked(config.server.allowed_hosts, o.allowed_hosts, "--allowed-host", AllowedHostRule);
+  AddChecked(config.server.allowed_origins, o.allowed_origins, "--allowed-origin", AllowedOriginRule);
+  if (env.allowed_hosts) AddChecked(config.server.allowed_hosts, SplitList(*env.allowed_hosts), kAllowedHostsEnvVar, AllowedHostRule);
+  if (env.allowed_origins) {
+    AddChecked(config.server.allowed_origins, SplitList(*env.allowed_origins), kAllowedOriginsEnvVar, AllowedOriginRule);
+  }
 
   if (config.server.port != 0 && config.server.port == config.server.ws_port) {
     throw OptionsError("the HTTP and WebSocket ports must differ (both " + std::to_string(config.server.port) + "); see --port and --ws-port");

@@ -20,6 +20,20 @@ class OptionsError : public std::runtime_error {
 
 inline constexpr const char* kDefaultConfigPath = "config/paper_mecanum.json";
 inline constexpr const char* kTokenEnvVar = "MECANUMD_TOKEN";
+inline constexpr const char* kTokenFileEnvVar = "MECANUMD_TOKEN_FILE";
+inline constexpr const char* kAllowedHostsEnvVar = "MECANUMD_ALLOWED_HOSTS";
+inline constexpr const char* kAllowedOriginsEnvVar = "MECANUMD_ALLOWED_ORIGINS";
+
+/// The environment variables mecanumd reads (unset = nullopt).
+struct Environment {
+  std::optional<std::string> token;            ///< MECANUMD_TOKEN
+  std::optional<std::string> token_file;       ///< MECANUMD_TOKEN_FILE: a file holding the token (a mounted secret)
+  std::optional<std::string> allowed_hosts;    ///< MECANUMD_ALLOWED_HOSTS: comma-separated
+  std::optional<std::string> allowed_origins;  ///< MECANUMD_ALLOWED_ORIGINS: comma-separated
+};
+
+/// Reads the variables above from the process environment.
+[[nodiscard]] Environment ReadEnvironment();
 
 struct Options {
   std::string config_path{kDefaultConfigPath};
@@ -27,6 +41,8 @@ struct Options {
   std::optional<int> port;
   std::optional<int> ws_port;
   std::optional<std::string> log_level;
+  std::vector<std::string> allowed_hosts;    ///< --allowed-host, repeatable
+  std::vector<std::string> allowed_origins;  ///< --allowed-origin, repeatable
   bool allow_remote_without_token{false};
   bool help{false};
   bool version{false};
@@ -39,11 +55,13 @@ struct Options {
 /// The --help text.
 [[nodiscard]] std::string Usage();
 
-/// Applies the flags and MECANUMD_TOKEN (`env_token`, empty = unset) to a
-/// loaded config, then checks the start-up rules: ports differ (unless 0),
-/// and a non-loopback bind needs a token or allow_remote_without_token.
-/// Throws OptionsError.
-[[nodiscard]] RobotConfig ApplyOptions(RobotConfig config, const Options& options, const std::optional<std::string>& env_token);
+/// Applies the flags and the environment to a loaded config, then checks the
+/// start-up rules: ports differ (unless 0), and a non-loopback bind needs a
+/// token or allow_remote_without_token. The token: MECANUMD_TOKEN, else the
+/// file named by MECANUMD_TOKEN_FILE, else server.token. Allowed hosts and
+/// origins from the flags and the environment are added to the config's.
+/// Throws OptionsError naming the flag or variable and the rule.
+[[nodiscard]] RobotConfig ApplyOptions(RobotConfig config, const Options& options, const Environment& env);
 
 /// True for 127.0.0.0/8, ::1 and "localhost".
 [[nodiscard]] bool IsLoopback(const std::string& address);

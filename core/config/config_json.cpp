@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <fstream>
 #include <numbers>
@@ -95,6 +96,21 @@ class ObjectReader {
     if (!v.is_string()) Fail(PathOf(key), "must be a string or null" + Got(v));
     out = v.get<std::string>();
   }
+  void Strings(const std::string& key, std::vector<std::string>& out, std::string (*rule)(const std::string&)) {
+    if (!Has(key)) return;
+    const json& v = Raw(key);
+    if (!v.is_array()) Fail(PathOf(key), "must be an array of strings" + Got(v));
+    if (v.size() > 64) Fail(PathOf(key), "must have at most 64 entries (got " + std::to_string(v.size()) + ")");
+    std::vector<std::string> items;
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      const std::string at = PathOf(key) + "/" + std::to_string(i);
+      if (!v[i].is_string()) Fail(at, "must be a string" + Got(v[i]));
+      const std::string item = v[i].get<std::string>();
+      if (const std::string broken = rule(item); !broken.empty()) Fail(at, broken + Got(v[i]));
+      items.push_back(item);
+    }
+    out = std::move(items);
+  }
   void OptionalInteger(const std::string& key, std::optional<int>& out, int lo, int hi) {
     if (!Has(key)) return;
     if (Raw(key).is_null()) { out.reset(); return; }
@@ -139,9 +155,20 @@ void ReadWheel(ObjectReader& r, WheelSpec& w, WheelLimits& lim) {
 constexpr std::pair<DriveFault, const char*> kScriptedFaultNames[] = {
     {DriveFault::kDriveError, "drive_error"}, {DriveFault::kStalled, "stalled"}, {DriveFault::kEncoderFrozen, "encoder_frozen"}};
 
-const char* ScriptedFaultName(DriveFault f) {
+// Wrong feedback the simulator can report (the loop must catch it).
+constexpr std::pair<SimFeedbackCorruption, const char*> kCorruptionNames[] = {
+    {SimFeedbackCorruption::kNanSpeed, "nan_speed"},
+    {SimFeedbackCorruption::kImpossibleSpeed, "impossible_speed"},
+    {SimFeedbackCorruption::kNanPosition, "nan_position"}};
+
+const char* ScriptedFaultName(const SimScriptedFault& f) {
+  if (f.corruption != SimFeedbackCorruption::kNone) {
+    for (const auto& [corruption, name] : kCorruptionNames) {
+      if (corruption == f.corruption) return name;
+    }
+  }
   for (const auto& [fault, name] : kScriptedFaultNames) {
-    if (fault == f) return name;
+    if (fault == f.fault) return name;
   }
   return "";
 }
@@ -160,10 +187,17 @@ void ReadScriptedFault(ObjectReader& r, const std::vector<WheelSpec>& wheels, Si
   r.String("fault", fault, true);
   const auto f = std::find_if(std::begin(kScriptedFaultNames), std::end(kScriptedFaultNames),
                               [&](const auto& entry) { return fault == entry.second; });
-  if (f == std::end(kScriptedFaultNames)) {
-    r.Fail(r.PathOf("fault"), "must be one of drive_error, stalled, encoder_frozen" + Got(json(fault)));
+  const auto c = std::find_if(std::begin(kCorruptionNames), std::end(kCorruptionNames),
+                              [&](const auto& entry) { return fault == entry.second; });
+  if (f != std::end(kScriptedFaultNames)) {
+    out.fault = f->first;
+  } else if (c != std::end(kCorruptionNames)) {
+    out.fault = DriveFault::kNone;
+    out.corruption = c->first;
+  } else {
+    r.Fail(r.PathOf("fault"),
+           "must be one of drive_error, stalled, encoder_frozen, nan_speed, impossible_speed, nan_position" + Got(json(fault)));
   }
-  out.fault = f->first;
   r.Number("at_s", out.at_s, 0, INFINITY, false, true);
   r.Bool("persistent", out.persistent);
   r.Finish();
@@ -267,6 +301,8 @@ RobotConfig ConfigFromJson(const json& j, const std::string& source) {
     s.Bool("protect_reads", c.server.protect_reads);
     s.String("web_root", c.server.web_root);
     s.String("log_level", c.server.log_level);
+    s.Strings("allowed_hosts", c.server.allowed_hosts, AllowedHostRule);
+    s.Strings("allowed_origins", c.server.allowed_origins, AllowedOriginRule);
     static const std::set<std::string> kLevels{"trace", "debug", "info", "warn", "error", "critical", "off"};
     if (!kLevels.count(c.server.log_level)) {
       s.Fail("/server/log_level", "must be one of trace, debug, info, warn, error, critical, off (got \"" + c.server.log_level + "\")");
@@ -279,11 +315,64 @@ RobotConfig ConfigFromJson(const json& j, const std::string& source) {
     w.Integer("max_message_bytes", c.websocket.max_message_bytes, 64, 16 << 20);
     w.Number("idle_timeout_s", c.websocket.idle_timeout_s, 0, 3600, true);
     w.Number("backlog_close_s", c.websocket.backlog_close_s, 0, 3600, true);
+    w.Number("max_commands_per_s", c.websocket.max_commands_per_s, 0, 100000, true);
+    w.Integer("max_command_burst", c.websocket.max_command_burst, 1, 100000);
     w.Finish();
   }
   top.Finish();
   Validate(c, source);
   return c;
+}
+
+namespace {
+
+bool IsHostChar(char c) { return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '-' || c == '.' || c == '_'; }
+
+std::string PortRule(const std::string& port) {
+  if (port.empty() || port.size() > 5 || !std::all_of(port.begin(), port.end(), [](unsigned char c) { return std::isdigit(c); })) {
+    return "the port must be a number";
+  }
+  const int value = std::stoi(port);
+  return value >= 1 && value <= 65535 ? "" : "the port must be between 1 and 65535";
+}
+
+}  // namespace
+
+std::string AllowedHostRule(const std::string& host) {
+  if (host.empty() || host.size() > 253) return "must be a host name of 1 to 253 characters";
+  if (!std::all_of(host.begin(), host.end(), IsHostChar)) {
+    return "must be a host name (letters, digits, '-', '.', '_'), without scheme, port or path";
+  }
+  return "";
+}
+
+std::string AllowedOriginRule(const std::string& origin) {
+  const std::string kRule = "must be an origin as a browser sends it: http://HOST[:PORT] or https://HOST[:PORT], without a path";
+  const std::size_t sep = origin.find("://");
+  if (sep == std::string::npos) return kRule;
+  const std::string scheme = origin.substr(0, sep);
+  if (scheme != "http" && scheme != "https") return kRule;
+  std::string rest = origin.substr(sep + 3);
+  std::string host;
+  std::string port;
+  if (!rest.empty() && rest.front() == '[') {
+    const std::size_t close = rest.find(']');
+    if (close == std::string::npos) return kRule;
+    host = rest.substr(1, close - 1);
+    if (host.empty() || !std::all_of(host.begin(), host.end(), [](unsigned char c) { return std::isxdigit(c) || c == ':' || c == '.'; })) return kRule;
+    rest = rest.substr(close + 1);
+    if (!rest.empty()) {
+      if (rest.front() != ':') return kRule;
+      port = rest.substr(1);
+      if (const std::string broken = PortRule(port); !broken.empty()) return kRule;
+    }
+    return "";
+  }
+  const std::size_t colon = rest.find(':');
+  host = rest.substr(0, colon);
+  if (host.empty() || !std::all_of(host.begin(), host.end(), IsHostChar)) return kRule;
+  if (colon != std::string::npos && !PortRule(rest.substr(colon + 1)).empty()) return kRule;
+  return "";
 }
 
 RobotConfig LoadConfigFile(const std::string& path) {
@@ -324,7 +413,7 @@ json ConfigToJson(const RobotConfig& c) {
     json faults = json::array();
     for (const SimScriptedFault& f : c.drive.sim.faults) {
       const std::string wheel = f.wheel.value < c.wheels.size() ? c.wheels[f.wheel.value].name : std::to_string(f.wheel.value);
-      faults.push_back({{"wheel", wheel}, {"fault", ScriptedFaultName(f.fault)}, {"at_s", f.at_s}, {"persistent", f.persistent}});
+      faults.push_back({{"wheel", wheel}, {"fault", ScriptedFaultName(f)}, {"at_s", f.at_s}, {"persistent", f.persistent}});
     }
     sim["faults"] = faults;
   }
@@ -349,12 +438,16 @@ json ConfigToJson(const RobotConfig& c) {
         {"allow_remote_without_token", c.server.allow_remote_without_token},
         {"protect_reads", c.server.protect_reads},
         {"web_root", c.server.web_root},
-        {"log_level", c.server.log_level}}},
+        {"log_level", c.server.log_level},
+        {"allowed_hosts", c.server.allowed_hosts},
+        {"allowed_origins", c.server.allowed_origins}}},
       {"websocket",
        {{"max_clients", c.websocket.max_clients},
         {"max_message_bytes", c.websocket.max_message_bytes},
         {"idle_timeout_s", c.websocket.idle_timeout_s},
-        {"backlog_close_s", c.websocket.backlog_close_s}}},
+        {"backlog_close_s", c.websocket.backlog_close_s},
+        {"max_commands_per_s", c.websocket.max_commands_per_s},
+        {"max_command_burst", c.websocket.max_command_burst}}},
   };
 }
 

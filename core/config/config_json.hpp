@@ -36,6 +36,13 @@ class ConfigError : public std::runtime_error {
 /// The effective config in the same schema as the file.
 [[nodiscard]] nlohmann::json ConfigToJson(const RobotConfig& config);
 
+/// The rule a server.allowed_hosts entry breaks ("" if none): a host name
+/// (letters, digits, '-', '.', '_'), no scheme, port or path.
+[[nodiscard]] std::string AllowedHostRule(const std::string& host);
+/// The rule a server.allowed_origins entry breaks ("" if none): exactly
+/// "http://HOST[:PORT]" or "https://HOST[:PORT]", as a browser sends it.
+[[nodiscard]] std::string AllowedOriginRule(const std::string& origin);
+
 /// Applies a partial object (RFC 7386 merge patch on the JSON form; arrays of
 /// wheels patched element-wise by index) and validates the result. Throws
 /// ConfigError (source "patch") for invalid values. `changed_start_only`

@@ -42,11 +42,21 @@ struct LoopSettings {
 
 /// One scripted fault of the simulated drive (/drive/sim/faults): injected
 /// into `wheel` when the loop time reaches `at_s`, as SimDrive::InjectFault does.
+/// Feedback the simulated drive can be made to report wrongly (tests of the
+/// loop's feedback checks): the drive itself does not call it a fault.
+enum class SimFeedbackCorruption : std::uint8_t {
+  kNone,
+  kNanSpeed,         ///< the measured speed is NaN
+  kImpossibleSpeed,  ///< the measured speed is 1e6 rad/s
+  kNanPosition,      ///< the measured position is NaN
+};
+
 struct SimScriptedFault {
   WheelIndex wheel{};                         ///< resolved from the wheel's name by the loader
-  DriveFault fault{DriveFault::kDriveError};  ///< kStalled, kEncoderFrozen or kDriveError
+  DriveFault fault{DriveFault::kDriveError};  ///< kStalled, kEncoderFrozen or kDriveError; kNone with a corruption
   double at_s{0.0};                           ///< loop time (s since start), >= 0
   bool persistent{false};                     ///< true: ClearFaults() cannot clear it
+  SimFeedbackCorruption corruption{SimFeedbackCorruption::kNone};  ///< wrong feedback instead of a fault
   bool operator==(const SimScriptedFault&) const = default;
 };
 
@@ -75,6 +85,12 @@ struct ServerSettings {
   bool protect_reads{false};               ///< token also needed for GET
   std::string web_root{"web"};
   std::string log_level{"info"};
+  /// Extra names the server answers to besides IP literals, localhost and the
+  /// machine's host names (the Host check against DNS rebinding).
+  std::vector<std::string> allowed_hosts;
+  /// Extra web origins ("https://ops.example:443") whose pages may send
+  /// commands and open the WebSocket, besides the server's own dashboard.
+  std::vector<std::string> allowed_origins;
   bool operator==(const ServerSettings&) const = default;
 };
 
@@ -83,6 +99,10 @@ struct WebSocketSettings {
   int max_message_bytes{65536};
   double idle_timeout_s{30.0};
   double backlog_close_s{5.0};  ///< a client backed up this long is closed
+  /// Per-client command budget: a token bucket refilled at this rate with
+  /// room for a burst of max_command_burst; excess messages get "rate_limited".
+  double max_commands_per_s{100.0};
+  int max_command_burst{20};
   bool operator==(const WebSocketSettings&) const = default;
 };
 

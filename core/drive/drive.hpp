@@ -22,6 +22,8 @@ enum class DriveFault : std::uint8_t {
   kEncoderFrozen,   ///< position feedback stopped changing while moving
   kDriveError,      ///< the drive reported an error (over-current, over-temperature, ...)
   kCommTimeout,     ///< no feedback from the drive in time
+  kInvalidFeedback, ///< the drive reported a non-finite or physically impossible speed or position (found by the loop)
+  kInvalidValue,    ///< a non-finite value reached the loop's limiters (found by the loop; never passed on)
 };
 
 /// Small status returned by the real-time methods (no exceptions on the loop).

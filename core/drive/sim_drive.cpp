@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <stdexcept>
 #include <string>
@@ -40,7 +41,7 @@ SimDrive::SimDrive(const SimDriveSettings& settings, std::size_t wheel_count, Si
     encoder_step_rad_ = 2.0 * std::numbers::pi / settings.encoder_counts_per_rev;
   }
   for (const SimScriptedFault& f : settings.faults) {
-    if (f.wheel.value >= wheel_count || !(f.at_s >= 0.0) || f.fault == DriveFault::kNone) {
+    if (f.wheel.value >= wheel_count || !(f.at_s >= 0.0) || (f.fault == DriveFault::kNone && f.corruption == SimFeedbackCorruption::kNone)) {
       throw std::invalid_argument("SimDrive: a scripted fault needs a wheel below the wheel count, a fault and at_s >= 0");
     }
   }
@@ -112,6 +113,12 @@ DriveStatus SimDrive::Read(DriveFeedback& feedback, double time_s, double period
     feedback.speed_rad_s[i] = measured_speed;
     feedback.position_rad[i] = measured_position_rad_[i];
     feedback.fault[i] = reported_[i];
+    switch (corrupted_[i].load(std::memory_order_acquire)) {
+      case SimFeedbackCorruption::kNone: break;
+      case SimFeedbackCorruption::kNanSpeed: feedback.speed_rad_s[i] = std::numeric_limits<double>::quiet_NaN(); break;
+      case SimFeedbackCorruption::kImpossibleSpeed: feedback.speed_rad_s[i] = 1e6; break;
+      case SimFeedbackCorruption::kNanPosition: feedback.position_rad[i] = std::numeric_limits<double>::quiet_NaN(); break;
+    }
   }
   for (std::size_t i = wheel_count_; i < kMaxWheels; ++i) {
     feedback.speed_rad_s[i] = 0.0;
@@ -125,6 +132,9 @@ DriveStatus SimDrive::Read(DriveFeedback& feedback, double time_s, double period
 bool SimDrive::ClearFaults() {
   bool clear = true;
   for (std::size_t i = 0; i < wheel_count_; ++i) {
+    if (!corruption_persistent_[i].load(std::memory_order_acquire)) {
+      corrupted_[i].store(SimFeedbackCorruption::kNone, std::memory_order_release);
+    }
     DriveFault injected = injected_[i].load(std::memory_order_acquire);
     if (injected != DriveFault::kNone && !persistent_[i].load(std::memory_order_acquire)) {
       // Only clear what we saw; a fault injected concurrently survives.
@@ -154,11 +164,21 @@ void SimDrive::InjectFault(WheelIndex wheel, DriveFault fault, bool persistent) 
   injected_[wheel.value].store(fault, std::memory_order_release);
 }
 
+void SimDrive::InjectFeedbackCorruption(WheelIndex wheel, SimFeedbackCorruption corruption, bool persistent) {
+  if (wheel.value >= wheel_count_) return;
+  corruption_persistent_[wheel.value].store(persistent, std::memory_order_release);
+  corrupted_[wheel.value].store(corruption, std::memory_order_release);
+}
+
 void SimDrive::InjectScriptedFaults(double time_s) {
   // No allocation: scripted_ was built at construction; only the cursor moves.
   while (next_scripted_ < scripted_.size() && scripted_[next_scripted_].at_s <= time_s) {
     const SimScriptedFault& f = scripted_[next_scripted_++];
-    InjectFault(f.wheel, f.fault, f.persistent);
+    if (f.corruption != SimFeedbackCorruption::kNone) {
+      InjectFeedbackCorruption(f.wheel, f.corruption, f.persistent);
+    } else {
+      InjectFault(f.wheel, f.fault, f.persistent);
+    }
   }
 }
 

@@ -56,6 +56,11 @@ class SimDrive final : public Drive {
   /// Any thread (lock-free): injects a fault on one wheel. kNone removes the
   /// injected fault (a fault already reported stays latched until ClearFaults).
   void InjectFault(WheelIndex wheel, DriveFault fault, bool persistent = false);
+  /// Any thread (lock-free): makes a wheel report wrong feedback (NaN or an
+  /// impossible value) from the next Read on; the simulator itself reports no
+  /// fault, so only the loop's feedback check can catch it. kNone removes it;
+  /// ClearFaults() removes it unless persistent.
+  void InjectFeedbackCorruption(WheelIndex wheel, SimFeedbackCorruption corruption, bool persistent = false);
 
   [[nodiscard]] std::size_t wheel_count() const { return wheel_count_; }
   [[nodiscard]] bool active() const { return active_.load(std::memory_order_acquire); }
@@ -86,6 +91,8 @@ class SimDrive final : public Drive {
   // Written by InjectFault (any thread), read by the loop.
   std::array<std::atomic<DriveFault>, kMaxWheels> injected_{};
   std::array<std::atomic<bool>, kMaxWheels> persistent_{};
+  std::array<std::atomic<SimFeedbackCorruption>, kMaxWheels> corrupted_{};
+  std::array<std::atomic<bool>, kMaxWheels> corruption_persistent_{};
 };
 
 }  // namespace mecanumd

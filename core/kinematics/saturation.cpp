@@ -6,6 +6,15 @@ namespace mecanumd {
 
 SaturatedWheelSpeeds DesaturateWheelSpeeds(const WheelVector& u, const WheelVector& limits) {
   SaturatedWheelSpeeds out;
+  for (Eigen::Index i = 0; i < u.size(); ++i) {
+    if (!std::isfinite(u[i]) || !std::isfinite(limits[i]) || !(limits[i] > 0.0)) {
+      out.valid = false;
+      out.scale = 0.0;
+      out.limiting_wheel = WheelIndex{static_cast<std::uint8_t>(i)};
+      out.wheel_speed_rad_s = WheelVector::Zero(u.size());
+      return out;
+    }
+  }
   double k = 1.0;
   for (Eigen::Index i = 0; i < u.size(); ++i) {
     const double mag = std::abs(u[i]);

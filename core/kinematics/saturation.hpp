@@ -12,6 +12,10 @@ struct SaturatedWheelSpeeds {
   WheelVector wheel_speed_rad_s;            ///< k * u: every |u_i| <= limit_i
   double scale{1.0};                        ///< k = min(1, min_i limit_i / |u_i|)
   std::optional<WheelIndex> limiting_wheel; ///< the wheel at its limit when k < 1
+  /// False when an input was NaN or infinite (or a limit not > 0): then the
+  /// speeds are all zero, k is 0 and limiting_wheel names the first bad wheel.
+  /// A non-finite value is never passed through.
+  bool valid{true};
 };
 
 /// Scales u by k = min(1, min_i limit_i / |u_i|). RT-safe.

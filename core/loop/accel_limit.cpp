@@ -7,6 +7,15 @@ namespace mecanumd {
 AccelLimitedWheelSpeeds LimitWheelAcceleration(const WheelVector& previous, const WheelVector& target,
                                                const WheelVector& max_step_rad_s) {
   AccelLimitedWheelSpeeds out;
+  for (Eigen::Index i = 0; i < target.size(); ++i) {
+    if (!std::isfinite(previous[i]) || !std::isfinite(target[i]) || !std::isfinite(max_step_rad_s[i]) || max_step_rad_s[i] < 0.0) {
+      out.valid = false;
+      out.scale = 0.0;
+      out.limiting_wheel = WheelIndex{static_cast<std::uint8_t>(i)};
+      out.wheel_speed_rad_s = WheelVector::Zero(target.size());
+      return out;
+    }
+  }
   double s = 1.0;
   for (Eigen::Index i = 0; i < target.size(); ++i) {
     const double change = std::abs(target[i] - previous[i]);

@@ -14,6 +14,10 @@ struct AccelLimitedWheelSpeeds {
   WheelVector wheel_speed_rad_s;            ///< previous + s (target - previous)
   double scale{1.0};                        ///< s = min(1, min_i max_step_i / |target_i - previous_i|)
   std::optional<WheelIndex> limiting_wheel; ///< the wheel at its step limit when s < 1
+  /// False when an input was NaN or infinite (or a step negative): then the
+  /// result is all zero, s is 0 and limiting_wheel names the first bad wheel.
+  /// A non-finite value is never passed through.
+  bool valid{true};
 };
 
 /// One cycle of the ramp from `previous` towards `target` (both rad/s,

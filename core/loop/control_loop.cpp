@@ -74,6 +74,13 @@ struct ControlLoop::Impl {
   double step_time_s{0.0};
   double shutdown_started_s{-1.0};
 
+  // The e-stop latch, outside the queue (see RequestEStop): the requested
+  // state, and a count of e-stop requests so that an e-stop cleared before
+  // the loop saw it still cancels the motion.
+  std::atomic<bool> estop_latch{false};
+  std::atomic<std::uint64_t> estop_requests{0};
+  std::uint64_t estop_requests_seen{0};  // loop thread only
+
   std::atomic<LoopState> state{LoopState::kConstructed};
   std::atomic<bool> shutdown_requested{false};
   std::atomic<bool> realtime{false};
@@ -95,6 +102,14 @@ void ControlLoop::Impl::RunCycle(double time_s, double dt_s, std::int64_t latenc
     controller.RequestShutdown(time_s);
     shutdown_started_s = time_s;
   }
+  // The e-stop latch first, so nothing queued can act before it.
+  const std::uint64_t estop_requests_now = estop_requests.load(std::memory_order_acquire);
+  if (estop_requests_now != estop_requests_seen) {
+    estop_requests_seen = estop_requests_now;
+    controller.LatchEStop(time_s);
+  }
+  if (!estop_latch.load(std::memory_order_acquire)) controller.ClearEStop(time_s);
+
   // Drain: discrete commands are applied in order; among motion commands
   // the newest wins because each replaces the previous one. Bounded so that
   // producers cannot keep the loop here.
@@ -180,7 +195,27 @@ ControlLoop::~ControlLoop() {
   if (impl_ && running()) Shutdown();
 }
 
-bool ControlLoop::TrySubmit(const Command& command) { return impl_->commands.TryPush(command); }
+bool ControlLoop::TrySubmit(const Command& command) {
+  if (command.kind == CommandKind::kEStop) {
+    RequestEStop();
+    return true;
+  }
+  if (command.kind == CommandKind::kEStopClear) {
+    RequestEStopClear();
+    return true;
+  }
+  return impl_->commands.TryPush(command);
+}
+
+void ControlLoop::RequestEStop() {
+  // Latch before counting: a loop that sees the new count also sees the latch.
+  impl_->estop_latch.store(true, std::memory_order_release);
+  impl_->estop_requests.fetch_add(1, std::memory_order_acq_rel);
+}
+
+void ControlLoop::RequestEStopClear() { impl_->estop_latch.store(false, std::memory_order_release); }
+
+bool ControlLoop::estop_latched() const { return impl_->estop_latch.load(std::memory_order_acquire); }
 
 Telemetry ControlLoop::ReadTelemetry() const { return impl_->telemetry.Load(); }
 
@@ -228,6 +263,7 @@ RealtimeReport ControlLoop::RunThread() {
   RealtimeReport report;
   report.sched_fifo = impl_->outcome.sched_fifo;
   report.memory_locked = impl_->outcome.memory_locked;
+  report.locked_bytes = impl_->outcome.locked_bytes;
   report.cpu_pinned = impl_->outcome.cpu_pinned;
   report.cpu_dma_latency_zero = impl_->dma_latency_fd >= 0;
   report.warning = RealtimeWarning(impl_->settings.realtime, impl_->outcome);

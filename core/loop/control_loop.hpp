@@ -30,6 +30,7 @@ namespace mecanumd {
 struct RealtimeReport {
   bool sched_fifo{false};
   bool memory_locked{false};
+  std::size_t locked_bytes{0};  ///< memory the process holds locked after the setup (VmLck)
   bool cpu_pinned{false};
   bool cpu_dma_latency_zero{false};  ///< /dev/cpu_dma_latency held at 0 us while the thread runs (as cyclictest does)
   std::string warning;  ///< empty when everything asked for was granted
@@ -60,7 +61,23 @@ class ControlLoop {
 
   /// Enqueues a command for the next cycle. Returns false if the bounded
   /// queue is full (the caller reports 503; nothing is dropped silently).
+  /// kEStop and kEStopClear never queue: they go to RequestEStop() and
+  /// RequestEStopClear() and always succeed.
   [[nodiscard]] bool TrySubmit(const Command& command);
+
+  /// Latches the e-stop, wait-free, outside the command queue: the loop reads
+  /// the latch at the start of every cycle, before it drains the queue, so the
+  /// e-stop takes effect in the next cycle however full the queue is, and
+  /// every motion command still queued or sent later is refused. A clear that
+  /// follows before that cycle still cancels the motion that was running.
+  void RequestEStop();
+  /// Clears the latch (applied at the start of the next cycle; the robot stays
+  /// still until a new motion command).
+  void RequestEStopClear();
+  /// The latch as last requested: true from the moment RequestEStop() returns
+  /// until a RequestEStopClear(). Replies to clients are decided on this, so
+  /// they agree with an e-stop or clear already answered.
+  [[nodiscard]] bool estop_latched() const;
 
   /// The newest telemetry snapshot (retries while the loop is mid-write;
   /// the loop itself never waits for readers).

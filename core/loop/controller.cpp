@@ -24,6 +24,52 @@ Controller::Controller(const ChassisKinematics& kinematics, Drive& drive, const 
       limits_(limits),
       command_rad_s_(WheelVector::Zero(static_cast<Eigen::Index>(kinematics.wheel_count()))) {
   feedback_.wheel_count = static_cast<std::uint8_t>(wheel_count_);
+  for (std::size_t i = 0; i < kMaxWheels; ++i) {
+    impossible_speed_rad_s_[i] = kImpossibleSpeedFactor * limits.max_wheel_speed_rad_s[i];
+  }
+}
+
+void Controller::LatchEStop(double time_s) {
+  if (estop_) return;
+  estop_ = true;
+  motion_.reset();
+  Emit(LoopEventKind::kEStopLatched, time_s);
+}
+
+void Controller::ClearEStop(double time_s) {
+  if (!estop_) return;
+  estop_ = false;
+  reason_ = Reason::kEStopCleared;  // stays still until a new motion command
+  Emit(LoopEventKind::kEStopCleared, time_s);
+}
+
+bool Controller::CheckFeedback() {
+  bool any = false;
+  for (Eigen::Index i = 0; i < wheel_count_; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    const double speed = feedback_.speed_rad_s[k];
+    const double position = feedback_.position_rad[k];
+    const bool valid = std::isfinite(speed) && std::abs(speed) <= impossible_speed_rad_s_[k] && std::isfinite(position);
+    if (valid) {
+      last_valid_position_rad_[k] = position;
+      continue;
+    }
+    any = true;
+    feedback_.speed_rad_s[k] = 0.0;
+    feedback_.position_rad[k] = last_valid_position_rad_[k];
+    feedback_.fault[k] = DriveFault::kInvalidFeedback;
+  }
+  return any;
+}
+
+void Controller::LatchInvalidValue(std::optional<WheelIndex> wheel, double time_s) {
+  command_rad_s_.setZero();
+  if (fault_) return;
+  fault_ = true;
+  motion_.reset();
+  fault_wheel_ = wheel ? static_cast<std::int8_t>(wheel->value) : std::int8_t{-1};
+  fault_kind_ = DriveFault::kInvalidValue;
+  Emit(LoopEventKind::kDriveFault, time_s, fault_wheel_, fault_kind_);
 }
 
 void Controller::Emit(LoopEventKind kind, double time_s, std::int8_t wheel, DriveFault fault, double value) {
@@ -85,20 +131,10 @@ void Controller::Handle(const Command& command, double time_s) {
         reason_ = Reason::kStopRequested;
       }
       return;
-    case CommandKind::kEStop:
-      if (!estop_) {
-        estop_ = true;
-        motion_.reset();
-        Emit(LoopEventKind::kEStopLatched, time_s);
-      }
-      return;
+    case CommandKind::kEStop:  // ControlLoop routes these to its latch; kept for direct users
+      return LatchEStop(time_s);
     case CommandKind::kEStopClear:
-      if (estop_) {
-        estop_ = false;
-        reason_ = Reason::kEStopCleared;  // stays still until a new motion command
-        Emit(LoopEventKind::kEStopCleared, time_s);
-      }
-      return;
+      return ClearEStop(time_s);
     case CommandKind::kFaultClear: {
       const bool clear = drive_.ClearFaults();
       if (fault_ && clear) {
@@ -176,6 +212,7 @@ void Controller::Cycle(double time_s, double dt_s, Telemetry& out) {
       // Saturate the target first so the ramp heads for a feasible point.
       const SaturatedWheelSpeeds saturated =
           DesaturateWheelSpeeds(MotionTarget(*motion_), FromArray(limits_.max_wheel_speed_rad_s, wheel_count_));
+      if (!saturated.valid) LatchInvalidValue(saturated.limiting_wheel, time_s);
       target = saturated.wheel_speed_rad_s;
       saturation_scale_ = saturated.scale;
       if (saturated.limiting_wheel) limiting_wheel_ = static_cast<std::int8_t>(saturated.limiting_wheel->value);
@@ -186,13 +223,20 @@ void Controller::Cycle(double time_s, double dt_s, Telemetry& out) {
       const double decel = (estop_ || shutdown_) ? limits_.motion.estop_decel_rad_s2 : limits_.motion.stop_decel_rad_s2;
       max_step.setConstant(decel * dt_s);
     }
-    command_rad_s_ = LimitWheelAcceleration(command_rad_s_, target, max_step).wheel_speed_rad_s;
+    const AccelLimitedWheelSpeeds limited = LimitWheelAcceleration(command_rad_s_, target, max_step);
+    if (!limited.valid) LatchInvalidValue(limited.limiting_wheel, time_s);
+    command_rad_s_ = limited.wheel_speed_rad_s;
+    if (fault_) command_rad_s_.setZero();
   }
 
   const DriveStatus write_status = drive_.Write(command_rad_s_, time_s, dt_s);
   const DriveStatus read_status = drive_.Read(feedback_, time_s, dt_s);
   backend_ok_ = write_status == DriveStatus::kOk && read_status == DriveStatus::kOk;
-  bool drive_fault = write_status == DriveStatus::kFault || read_status == DriveStatus::kFault;
+  // A drive that is not ready does not move: hold the ramp at zero, so that it
+  // ramps up again when the drive comes back instead of getting a step.
+  if (write_status == DriveStatus::kInactive || read_status == DriveStatus::kInactive) command_rad_s_.setZero();
+  const bool invalid_feedback = CheckFeedback();
+  bool drive_fault = invalid_feedback || write_status == DriveStatus::kFault || read_status == DriveStatus::kFault;
   for (Eigen::Index i = 0; i < wheel_count_; ++i) {
     drive_fault = drive_fault || feedback_.fault[static_cast<std::size_t>(i)] != DriveFault::kNone;
   }

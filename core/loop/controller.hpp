@@ -39,6 +39,16 @@ class Controller {
   /// then fills every field of `out` except seq, time_s and loop. RT-safe.
   void Cycle(double time_s, double dt_s, Telemetry& out);
 
+  /// Latches the e-stop: cancels motion, ramps to zero at the e-stop
+  /// deceleration, refuses motion until ClearEStop. Idempotent. RT-safe.
+  void LatchEStop(double time_s);
+  /// Clears the e-stop latch (no-op when not latched). RT-safe.
+  void ClearEStop(double time_s);
+
+  /// A measured wheel speed beyond this many times the wheel's start-up
+  /// limit is physically impossible: a fault, like a non-finite value.
+  static constexpr double kImpossibleSpeedFactor = 10.0;
+
   /// From now on: refuse motion and ramp to zero at the e-stop deceleration.
   void RequestShutdown(double time_s);
 
@@ -67,6 +77,11 @@ class Controller {
   void Reject(const Command& command, double time_s);
   [[nodiscard]] bool ValidLimits(const LiveLimits& limits) const;
   void LatchFault(const DriveFeedback& feedback, double time_s);
+  /// Marks wheels whose feedback is non-finite or impossible as kInvalidFeedback
+  /// and replaces their values (speed 0, last valid position) so they never
+  /// reach odometry. Returns true if any wheel was invalid.
+  bool CheckFeedback();
+  void LatchInvalidValue(std::optional<WheelIndex> wheel, double time_s);
   void Emit(LoopEventKind kind, double time_s, std::int8_t wheel = -1, DriveFault fault = DriveFault::kNone,
             double value = 0.0);
   [[nodiscard]] WheelVector MotionTarget(const Motion& motion) const;
@@ -93,6 +108,8 @@ class Controller {
   std::int8_t limiting_wheel_{-1};
   DriveFeedback feedback_;
   BodyTwist measured_twist_;
+  std::array<double, kMaxWheels> impossible_speed_rad_s_{};  // from the start-up limits
+  std::array<double, kMaxWheels> last_valid_position_rad_{};
 };
 
 }  // namespace mecanumd

@@ -34,6 +34,8 @@ std::string_view DriveFaultName(DriveFault f) {
     case DriveFault::kEncoderFrozen: return "encoder_frozen";
     case DriveFault::kDriveError: return "drive_error";
     case DriveFault::kCommTimeout: return "comm_timeout";
+    case DriveFault::kInvalidFeedback: return "invalid_feedback";
+    case DriveFault::kInvalidValue: return "invalid_value";
   }
   return "";
 }

@@ -8,6 +8,7 @@
 
 #include <cerrno>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <thread>
 
@@ -26,9 +27,11 @@ void PrefaultStack(std::size_t bytes) {
 RealtimeOutcome ApplyRealtimeSettings(const RealtimeSettings& settings) {
   RealtimeOutcome out;
   out.requested = settings.enabled;
+  PrefaultStack(kPrefaultStackBytes);  // before the lock, so these pages are among the locked ones
   if (settings.enabled) {
-    if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
+    if (mlockall(MCL_CURRENT) == 0) {
       out.memory_locked = true;
+      out.locked_bytes = LockedMemoryBytes();
     } else {
       out.mlock_errno = errno;
     }
@@ -57,8 +60,21 @@ RealtimeOutcome ApplyRealtimeSettings(const RealtimeSettings& settings) {
       }
     }
   }
-  PrefaultStack(kPrefaultStackBytes);
   return out;
+}
+
+std::size_t LockedMemoryBytes() {
+  // /proc/self/status has "VmLck:    1234 kB"; read with plain syscalls (no iostream, no allocation).
+  const int fd = open("/proc/self/status", O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return 0;
+  char buf[4096];
+  const ssize_t n = read(fd, buf, sizeof buf - 1);
+  close(fd);
+  if (n <= 0) return 0;
+  buf[n] = '\0';
+  const char* line = std::strstr(buf, "VmLck:");
+  if (line == nullptr) return 0;
+  return static_cast<std::size_t>(std::strtoull(line + 6, nullptr, 10)) * 1024;
 }
 
 int RequestZeroCpuDmaLatency() {

@@ -18,6 +18,7 @@ struct RealtimeOutcome {
   int sched_errno{0};
   bool memory_locked{false};
   int mlock_errno{0};
+  std::size_t locked_bytes{0};  ///< VmLck right after the lock (what the process holds locked)
   bool cpu_requested{false};
   bool cpu_pinned{false};
   int affinity_errno{0};
@@ -25,12 +26,21 @@ struct RealtimeOutcome {
 
 inline constexpr std::size_t kPrefaultStackBytes = 256 * 1024;
 
-/// Calling thread (the loop thread, before its first cycle): mlockall
-/// (MCL_CURRENT | MCL_FUTURE), SCHED_FIFO at settings.priority, optional
-/// affinity to settings.cpu, then pre-faults kPrefaultStackBytes of stack.
+/// Calling thread (the loop thread, before its first cycle): pre-faults
+/// kPrefaultStackBytes of stack, then mlockall(MCL_CURRENT), SCHED_FIFO at
+/// settings.priority, optional affinity to settings.cpu.
+///
+/// MCL_CURRENT and not MCL_FUTURE: the loop allocates everything it uses
+/// before this point (the control loop, its queues, telemetry buffers, the
+/// drive) and never after, so locking what is mapped now covers the loop; the
+/// HTTP and WebSocket buffers allocated later stay pageable and bounded by
+/// their own limits instead of being locked without bound.
 /// Does nothing but the stack pre-fault when settings.enabled is false.
 /// Never throws; no allocation.
 [[nodiscard]] RealtimeOutcome ApplyRealtimeSettings(const RealtimeSettings& settings);
+
+/// VmLck of this process in bytes (0 if unknown). Not RT.
+[[nodiscard]] std::size_t LockedMemoryBytes();
 
 /// Touches `bytes` of the calling thread's stack so the loop never page-faults on it.
 void PrefaultStack(std::size_t bytes);

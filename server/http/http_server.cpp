@@ -43,7 +43,7 @@ struct HttpServer::Impl {
         commands(commands_in),
         config(config_in),
         ws_port(options.ws_port),
-        router(server, RouterOptions{options.token, options.protect_reads}),
+        router(server, RouterOptions{options.token, options.protect_reads, options.edge}),
         ctx{loop, commands, config, options, metrics, ws_port} {}
 
   void Setup();

@@ -4,6 +4,7 @@
 
 #include "server/command_service.hpp"
 #include "server/config_store.hpp"
+#include "server/edge/edge_policy.hpp"
 #include "server/ws/ws_server.hpp"
 
 #include <chrono>
@@ -29,6 +30,8 @@ struct HttpServerOptions {
   std::optional<std::string> token;   ///< bearer token for writes (and reads with protect_reads)
   bool protect_reads{false};
   std::string web_root{"web"};        ///< the dashboard's files, served at /
+  /// The Host and Origin checks (must outlive the server); null: no checks.
+  const EdgePolicy* edge{nullptr};
   /// WebSocket counters for /metrics; empty when there is no WebSocket server.
   std::function<WsStats()> ws_stats;
 };

@@ -1,5 +1,6 @@
 #include "server/http/router.hpp"
 
+#include "server/edge/auth.hpp"
 #include "server/request_json.hpp"
 
 #include <fmt/format.h>
@@ -24,34 +25,7 @@ bool IsJsonContentType(const std::string& content_type) {
   return media == "application/json";
 }
 
-// The token of "Authorization: Bearer TOKEN" (scheme case-insensitive), or nullopt.
-std::optional<std::string_view> BearerToken(const std::string& header) {
-  constexpr std::string_view kScheme = "bearer ";
-  if (header.size() <= kScheme.size()) return std::nullopt;
-  for (std::size_t i = 0; i < kScheme.size(); ++i) {
-    if (std::tolower(static_cast<unsigned char>(header[i])) != kScheme[i]) return std::nullopt;
-  }
-  std::string_view token(header);
-  token.remove_prefix(kScheme.size());
-  while (!token.empty() && token.front() == ' ') token.remove_prefix(1);
-  while (!token.empty() && token.back() == ' ') token.remove_suffix(1);
-  return token;
-}
-
 }  // namespace
-
-bool ConstantTimeEquals(std::string_view expected, std::string_view provided) {
-  // Walks the whole provided string whatever matches, so the time depends only
-  // on its length, never on where the first difference is or on the expected
-  // token's length.
-  if (expected.empty()) return false;
-  unsigned diff = expected.size() == provided.size() ? 0U : 1U;
-  for (std::size_t i = 0; i < provided.size(); ++i) {
-    diff |= static_cast<unsigned char>(expected[i % expected.size()]) ^ static_cast<unsigned char>(provided[i]);
-  }
-  volatile unsigned result = diff;  // keeps the compiler from short-circuiting
-  return result == 0U;
-}
 
 void ReplyJson(httplib::Response& res, int status, const json& body) {
   res.status = status;
@@ -149,11 +123,24 @@ httplib::Server::Handler Router::Wrap(const std::string& method, const std::stri
   const bool is_read = method == "GET";
   return [this, &pattern, body, access, is_read, handler = std::move(handler)](const httplib::Request& req, httplib::Response& res) {
     t_current_route = pattern;
+    if (options_.edge != nullptr) {
+      // Host first (DNS rebinding), then Origin on anything that changes state
+      // (cross-site requests), before the token and before any body is parsed.
+      const auto header = [&req](const char* name) -> std::optional<std::string_view> {
+        if (!req.has_header(name)) return std::nullopt;
+        const auto it = req.headers.find(name);
+        return std::string_view(it->second);
+      };
+      if (auto refused = options_.edge->CheckHost(header("Host"))) return ReplyError(res, *refused);
+      if (!is_read) {
+        if (auto refused = options_.edge->CheckOrigin(header("Origin"))) return ReplyError(res, *refused);
+      }
+    }
     const bool needs_token = access == Access::kDefault && options_.token && (!is_read || options_.protect_reads);
     if (needs_token) {
       const std::string authorization = req.get_header_value("Authorization");  // by value: keep it alive
       const auto token = BearerToken(authorization);
-      if (!token || !ConstantTimeEquals(*options_.token, *token)) {
+      if (!token || !TokenMatches(*options_.token, *token)) {
         res.set_header("WWW-Authenticate", "Bearer");
         ReplyError(res, MakeError(401, "unauthorized",
                                   token ? "The bearer token is wrong." : "This request needs the header \"Authorization: Bearer TOKEN\"."));

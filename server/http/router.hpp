@@ -6,6 +6,7 @@
 
 #include "server/api_error.hpp"
 #include "server/command_service.hpp"
+#include "server/edge/edge_policy.hpp"
 
 #include <httplib.h>
 #include <nlohmann/json.hpp>
@@ -44,6 +45,8 @@ using RouteHandler = std::function<void(const HttpRequest&, httplib::Response&)>
 struct RouterOptions {
   std::optional<std::string> token;  ///< bearer token for writes (and reads with protect_reads)
   bool protect_reads{false};
+  /// Host check on every route, Origin check on every mutating one; null: none (unit tests).
+  const EdgePolicy* edge{nullptr};
 };
 
 class Router {
@@ -95,9 +98,5 @@ void ReplyError(httplib::Response& res, const ApiError& error);
 void Reply(httplib::Response& res, const Result<Ok>& result);
 /// MotionReply JSON or the error.
 void Reply(httplib::Response& res, const Result<MotionReply>& result);
-
-/// Compares two strings in time that depends only on their lengths, so a
-/// wrong token's timing tells nothing about how many characters matched.
-[[nodiscard]] bool ConstantTimeEquals(std::string_view a, std::string_view b);
 
 }  // namespace mecanumd::server

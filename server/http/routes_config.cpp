@@ -7,7 +7,7 @@
 namespace mecanumd::server {
 
 void RegisterConfigRoutes(Router& router, const RouteContext& ctx) {
-  router.Get("/api/v1/config", [&ctx](const HttpRequest&, httplib::Response& res) { ReplyJson(res, 200, ConfigToJson(ctx.config.config())); });
+  router.Get("/api/v1/config", [&ctx](const HttpRequest&, httplib::Response& res) { ReplyJson(res, 200, ctx.config.ConfigJson()); });
   router.Patch("/api/v1/config", BodyRule::kRequired, [&ctx](const HttpRequest& req, httplib::Response& res) {
     RequireObject(req.body);
     auto result = ctx.config.Patch(req.body, ctx.loop);

@@ -121,6 +121,12 @@ void WsMetrics(Exposition& out, const WsStats& s) {
   out.Sample("mecanumd_websocket_telemetry_dropped_total", "", s.telemetry_dropped);
   out.Family("mecanumd_websocket_clients_closed_backpressure_total", "counter", "WebSocket clients closed because they fell behind.");
   out.Sample("mecanumd_websocket_clients_closed_backpressure_total", "", s.clients_closed_backpressure);
+  out.Family("mecanumd_websocket_messages_rate_limited_total", "counter",
+             "WebSocket messages refused because the client exceeded websocket.max_commands_per_s.");
+  out.Sample("mecanumd_websocket_messages_rate_limited_total", "", s.messages_rate_limited);
+  out.Family("mecanumd_websocket_upgrades_refused_busy_total", "counter",
+             "WebSocket connections closed at once because too many upgrades were pending.");
+  out.Sample("mecanumd_websocket_upgrades_refused_busy_total", "", s.upgrades_refused_busy);
 }
 
 }  // namespace

@@ -76,12 +76,35 @@ json Body(const json& msg) {
 
 }  // namespace
 
+CommandBudget::CommandBudget(double rate_per_s, int burst)
+    : rate_per_s_(rate_per_s), burst_(static_cast<double>(std::max(1, burst))), tokens_(burst_) {}
+
+bool CommandBudget::TryTake(std::chrono::steady_clock::time_point now) {
+  if (last_) tokens_ = std::min(burst_, tokens_ + std::chrono::duration<double>(now - *last_).count() * rate_per_s_);
+  last_ = now;
+  if (tokens_ < 1.0) return false;
+  tokens_ -= 1.0;
+  return true;
+}
+
 Protocol::Protocol(CommandService& commands, double max_rate_hz) : commands_(commands), max_rate_hz_(max_rate_hz) {}
 
-Outcome Protocol::HandleText(std::string_view text, SourceId source) const {
+namespace {
+
+ApiError RateLimited() {
+  ApiError e = MakeError(429, "rate_limited",
+                         "This client sends messages faster than its budget (websocket.max_commands_per_s, burst "
+                         "websocket.max_command_burst); this message was not executed. \"stop\" and \"estop\" always are.");
+  return e;
+}
+
+}  // namespace
+
+Outcome Protocol::HandleText(std::string_view text, SourceId source, bool within_budget) const {
   Outcome out;
   json id = nullptr;
   try {
+    if (!within_budget && text.size() > kMaxOverBudgetStopBytes) throw DispatchError{RateLimited()};
     // The REST body parser: same depth limit, same errors (invalid_json with
     // the parser's position, not_finite for a number overflowing a double).
     json msg;
@@ -113,6 +136,7 @@ Outcome Protocol::HandleText(std::string_view text, SourceId source) const {
     }
     const std::string& type = type_value.get_ref<const std::string&>();
     const bool has_id = !id.is_null();
+    if (!within_budget && type != "stop" && type != "estop") throw DispatchError{RateLimited()};
 
     if (type == "ping") {
       RefuseOtherFields(msg, {});

@@ -12,6 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <chrono>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -32,6 +33,27 @@ struct Outcome {
   bool motion_accepted{false};       ///< an accepted twist/wheels: this client may be the commander
 };
 
+/// A client's command budget: a token bucket refilled at `rate_per_s` with
+/// room for `burst` messages, so one client cannot flood the command path
+/// (and starve the others). Used on the client's strand only.
+class CommandBudget {
+ public:
+  CommandBudget(double rate_per_s, int burst);
+  /// Takes one message's token; false when the budget is spent.
+  [[nodiscard]] bool TryTake(std::chrono::steady_clock::time_point now);
+
+ private:
+  double rate_per_s_;
+  double burst_;
+  double tokens_;
+  std::optional<std::chrono::steady_clock::time_point> last_;
+};
+
+/// Messages over the budget are refused with "rate_limited" unparsed, except
+/// short ones (this many bytes at most) that turn out to be "stop" or
+/// "estop": a flooding client can always still stop the robot.
+inline constexpr std::size_t kMaxOverBudgetStopBytes = 256;
+
 class Protocol {
  public:
   /// `max_rate_hz`: the subscribe cap, min(200, loop rate).
@@ -40,7 +62,9 @@ class Protocol {
   /// Dispatches one text message from client `source` (>= 1). Never throws:
   /// every failure becomes an error reply. Called on the client's strand;
   /// CommandService is thread-safe.
-  [[nodiscard]] Outcome HandleText(std::string_view text, SourceId source) const;
+  /// `within_budget` false: the client's CommandBudget is spent (see
+  /// kMaxOverBudgetStopBytes).
+  [[nodiscard]] Outcome HandleText(std::string_view text, SourceId source, bool within_budget = true) const;
 
   [[nodiscard]] double max_rate_hz() const { return max_rate_hz_; }
 

@@ -11,6 +11,7 @@
 #include "server/ws/ws_outbox.hpp"
 #include "server/ws/ws_protocol.hpp"
 #include "server/ws/ws_upgrade.hpp"
+#include "server/request_json.hpp"
 
 #include <boost/asio/executor_work_guard.hpp>
 #include <boost/asio/io_context.hpp>
@@ -44,7 +45,11 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
-constexpr auto kUpgradeReadTimeout = std::chrono::seconds(10);  // the HTTP upgrade request must arrive by then
+constexpr auto kUpgradeReadTimeout = std::chrono::seconds(5);  // the HTTP upgrade request must arrive by then
+// Connections still sending their upgrade request; beyond this a new one is
+// closed at once, so idle or trickling sockets cannot use up file descriptors
+// (the REST port's e-stop needs them too).
+constexpr int kMaxPendingUpgrades = 64;
 constexpr auto kHandshakeTimeout = std::chrono::seconds(10);    // also bounds the closing handshake
 constexpr auto kCloseGrace = std::chrono::milliseconds(1000);   // then the TCP connection is cut
 constexpr auto kAcceptRetryDelay = std::chrono::milliseconds(100);
@@ -95,10 +100,14 @@ struct Shared {
   WsServerOptions options;
   ControlLoop& loop;
   CommandService& commands;
+  ConfigStore& config;
   double loop_rate_hz;
   ws::Protocol protocol;
 
   std::atomic<int> slots{0};  ///< upgraded (or upgrading) clients, bounded by max_clients
+  std::atomic<int> pending_upgrades{0};  ///< accepted, upgrade request not yet read
+  std::atomic<std::uint64_t> rate_limited{0};
+  std::atomic<std::uint64_t> refused_busy{0};
   std::atomic<SourceId> next_id{1};
   std::atomic<bool> stopping{false};
   std::atomic<std::uint64_t> telemetry_sent{0};
@@ -109,8 +118,8 @@ struct Shared {
   std::unordered_map<SourceId, Entry> entries;
   std::function<void()> wake_ticker;
 
-  Shared(WsServerOptions o, ControlLoop& l, CommandService& c, double rate_hz)
-      : options(std::move(o)), loop(l), commands(c), loop_rate_hz(rate_hz),
+  Shared(WsServerOptions o, ControlLoop& l, CommandService& c, ConfigStore& store, double rate_hz)
+      : options(std::move(o)), loop(l), commands(c), config(store), loop_rate_hz(rate_hz),
         protocol(c, std::min(ws::kMaxSubscribeRate_hz, rate_hz)) {}
 
   bool TryAcquireSlot() {
@@ -160,9 +169,13 @@ struct Shared {
 class Session : public std::enable_shared_from_this<Session> {
  public:
   Session(tcp::socket socket, Shared& shared, SourceId id)
-      : ws_(std::move(socket)), shared_(shared), id_(id), close_timer_(ws_.get_executor()) {}
+      : ws_(std::move(socket)), shared_(shared), id_(id), close_timer_(ws_.get_executor()),
+        budget_(shared.options.limits.max_commands_per_s, shared.options.limits.max_command_burst) {}
 
-  ~Session() { Release(); }
+  ~Session() {
+    EndPending();
+    Release();
+  }
 
   [[nodiscard]] SourceId id() const { return id_; }
 
@@ -201,6 +214,7 @@ class Session : public std::enable_shared_from_this<Session> {
   }
 
   void OnRequest(beast::error_code ec, std::size_t /*bytes*/) {
+    EndPending();
     if (ec) {
       if (!Expected(ec)) spdlog::debug("ws {}: bad upgrade request: {}", peer_, ec.message());
       return Gone();
@@ -210,22 +224,14 @@ class Session : public std::enable_shared_from_this<Session> {
     ws::UpgradeRequest check;
     check.target = View(request_.target());
     check.authorization = View(request_[http::field::authorization]);
+    if (request_.count(http::field::host) != 0) check.host = View(request_[http::field::host]);
+    if (request_.count(http::field::origin) != 0) check.origin = View(request_[http::field::origin]);
     check.is_websocket_upgrade = websocket::is_upgrade(request_);
-    switch (ws::CheckUpgrade(check, shared_.options.token)) {
-      case ws::UpgradeVerdict::kNotFound:
-        return Refuse(http::status::not_found, "not_found", "No WebSocket endpoint here: the path is " + std::string(ws::kWsPath) + ".");
-      case ws::UpgradeVerdict::kNotUpgrade:
-        return Refuse(http::status::upgrade_required, "upgrade_required", "This endpoint needs a WebSocket upgrade request.");
-      case ws::UpgradeVerdict::kUnauthorized:
-        return Refuse(http::status::unauthorized, "unauthorized",
-                      "A valid token is required: send \"Authorization: Bearer <token>\" or ?token=<token>.");
-      case ws::UpgradeVerdict::kAccept:
-        break;
-    }
+    if (auto refused = ws::CheckUpgrade(check, shared_.options.token, shared_.options.edge)) return Refuse(std::move(*refused));
     if (!shared_.TryAcquireSlot()) {
-      return Refuse(http::status::service_unavailable, "too_many_clients",
-                    "The server already has its maximum of " + std::to_string(shared_.options.limits.max_clients) +
-                        " WebSocket clients (websocket.max_clients).");
+      return Refuse(MakeError(503, "too_many_clients",
+                              "The server already has its maximum of " + std::to_string(shared_.options.limits.max_clients) +
+                                  " WebSocket clients (websocket.max_clients)."));
     }
     holds_slot_ = true;
 
@@ -245,11 +251,8 @@ class Session : public std::enable_shared_from_this<Session> {
     ws_.async_accept(request_, beast::bind_front_handler(&Session::OnAccept, shared_from_this()));
   }
 
-  void Refuse(http::status status, std::string code, std::string message) {
-    ApiError e;
-    e.status = static_cast<int>(status);
-    e.code = std::move(code);
-    e.message = std::move(message);
+  void Refuse(ApiError e) {
+    const auto status = static_cast<http::status>(e.status);
     auto res = std::make_shared<http::response<http::string_body>>(status, request_.version());
     res->set(http::field::server, "mecanumd/" MECANUMD_VERSION);
     res->set(http::field::content_type, "application/json");
@@ -272,7 +275,7 @@ class Session : public std::enable_shared_from_this<Session> {
     }
     open_ = true;
     spdlog::info("ws {}: client {} connected", peer_, id_);
-    Queue(ws::HelloMessage(shared_.loop.kinematics(), shared_.loop_rate_hz, id_, shared_.protocol.max_rate_hz(),
+    Queue(ws::HelloMessage(*shared_.config.kinematics(), shared_.loop_rate_hz, id_, shared_.protocol.max_rate_hz(),
                            shared_.options.limits.max_message_bytes));
     ReadMessage();
   }
@@ -303,7 +306,9 @@ class Session : public std::enable_shared_from_this<Session> {
       Queue(ws::ErrorMessage(ws::BinaryFrameError(), nullptr));
     } else {
       const auto data = buffer_.cdata();
-      ws::Outcome out = shared_.protocol.HandleText({static_cast<const char*>(data.data()), data.size()}, id_);
+      const bool within_budget = budget_.TryTake(Clock::now());
+      if (!within_budget) shared_.rate_limited.fetch_add(1, std::memory_order_relaxed);
+      ws::Outcome out = shared_.protocol.HandleText({static_cast<const char*>(data.data()), data.size()}, id_, within_budget);
       if (out.motion_accepted) commanded_ = true;
       if (out.subscription == ws::SubscriptionChange::kSubscribe) {
         schedule_.Start(out.rate_hz);
@@ -387,6 +392,17 @@ class Session : public std::enable_shared_from_this<Session> {
     });
   }
 
+  void EndPending() {
+    if (!pending_) return;
+    pending_ = false;
+    shared_.pending_upgrades.fetch_sub(1);
+  }
+
+ public:
+  /// Counts this session as waiting for its upgrade request (the acceptor's cap).
+  void MarkPending() { pending_ = true; }
+
+ private:
   void Abort() {
     beast::error_code ignored;
     beast::get_lowest_layer(ws_).cancel();
@@ -441,7 +457,9 @@ class Session : public std::enable_shared_from_this<Session> {
   bool holds_slot_{false};
   bool commanded_{false};
   bool registered_released_{false};
+  bool pending_{false};
   net::steady_timer close_timer_;
+  ws::CommandBudget budget_;
 };
 
 // One timer at the highest subscribed rate: each tick reads the loop's newest
@@ -471,7 +489,7 @@ class Ticker {
       return;
     }
     const Telemetry t = shared_.loop.ReadTelemetry();
-    auto frame = std::make_shared<const std::string>(ws::TelemetryMessage(t, shared_.loop.kinematics(), shared_.loop.backend_kind()));
+    auto frame = std::make_shared<const std::string>(ws::TelemetryMessage(t, *shared_.config.kinematics(), shared_.loop.backend_kind()));
     for (auto& s : subscribers) s->OfferTelemetry(frame, deadline_);
 
     const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / max_rate_hz));
@@ -497,7 +515,7 @@ class Ticker {
 
 struct WsServer::Impl {
   Impl(WsServerOptions options, ControlLoop& loop, CommandService& commands, ConfigStore& config)
-      : shared(std::move(options), loop, commands, config.config().loop.rate_hz) {}
+      : shared(std::move(options), loop, commands, config, config.config().loop.rate_hz) {}
 
   void Accept() {
     acceptor->async_accept(net::make_strand(ioc), [this](beast::error_code ec, tcp::socket socket) {
@@ -512,10 +530,18 @@ struct WsServer::Impl {
         return;
       }
       beast::error_code ignored;
+      if (shared.pending_upgrades.fetch_add(1) >= kMaxPendingUpgrades) {
+        shared.pending_upgrades.fetch_sub(1);
+        shared.refused_busy.fetch_add(1, std::memory_order_relaxed);
+        socket.close(ignored);
+        Accept();
+        return;
+      }
       socket.set_option(tcp::no_delay(true), ignored);
       socket.set_option(net::socket_base::send_buffer_size(kSendBufferBytes), ignored);
       const SourceId id = shared.next_id.fetch_add(1);
       auto session = std::make_shared<Session>(std::move(socket), shared, id);
+      session->MarkPending();
       shared.Register(id, session);
       session->Run();
       Accept();
@@ -621,6 +647,8 @@ WsStats WsServer::stats() const {
   out.telemetry_sent = s.telemetry_sent.load(std::memory_order_relaxed);
   out.telemetry_dropped = s.telemetry_dropped.load(std::memory_order_relaxed);
   out.clients_closed_backpressure = s.closed_backpressure.load(std::memory_order_relaxed);
+  out.messages_rate_limited = s.rate_limited.load(std::memory_order_relaxed);
+  out.upgrades_refused_busy = s.refused_busy.load(std::memory_order_relaxed);
   return out;
 }
 

@@ -6,6 +6,7 @@
 #include "core/config/robot_config.hpp"
 #include "server/command_service.hpp"
 #include "server/config_store.hpp"
+#include "server/edge/edge_policy.hpp"
 
 #include <cstdint>
 #include <memory>
@@ -23,6 +24,8 @@ struct WsServerOptions {
   int port{8081};                       ///< 0: pick a free port (see port())
   std::optional<std::string> token;     ///< required for the upgrade when set
   WebSocketSettings limits;
+  /// The Host and Origin checks of the upgrade (must outlive the server); null: none.
+  const EdgePolicy* edge{nullptr};
 };
 
 /// Counters for /metrics.
@@ -31,6 +34,8 @@ struct WsStats {
   std::uint64_t telemetry_sent{0};
   std::uint64_t telemetry_dropped{0};
   std::uint64_t clients_closed_backpressure{0};
+  std::uint64_t messages_rate_limited{0};   ///< messages refused by the per-client command budget
+  std::uint64_t upgrades_refused_busy{0};   ///< connections closed because too many upgrades were pending
 };
 
 class WsServer {

@@ -1,5 +1,8 @@
 #include "server/ws/ws_upgrade.hpp"
 
+#include "server/edge/auth.hpp"
+#include "server/request_json.hpp"
+
 #include <cctype>
 
 namespace mecanumd::server::ws {
@@ -52,40 +55,27 @@ UpgradeTarget ParseTarget(std::string_view target) {
   return out;
 }
 
-std::optional<std::string> BearerToken(std::string_view authorization) {
-  constexpr std::string_view kScheme = "bearer ";
-  if (authorization.size() <= kScheme.size()) return std::nullopt;
-  for (std::size_t i = 0; i < kScheme.size(); ++i) {
-    if (std::tolower(static_cast<unsigned char>(authorization[i])) != kScheme[i]) return std::nullopt;
-  }
-  std::string_view token = authorization.substr(kScheme.size());
-  while (!token.empty() && token.front() == ' ') token.remove_prefix(1);
-  while (!token.empty() && (token.back() == ' ' || token.back() == '\t')) token.remove_suffix(1);
-  if (token.empty()) return std::nullopt;
-  return std::string(token);
-}
-
-bool ConstantTimeEquals(std::string_view given, std::string_view expected) {
-  // Walk the whole guess whatever matches; the length difference is folded
-  // into the result instead of returning early.
-  unsigned char diff = static_cast<unsigned char>(given.size() != expected.size());
-  for (std::size_t i = 0; i < given.size(); ++i) {
-    const unsigned char e = expected.empty() ? 0 : static_cast<unsigned char>(expected[i % expected.size()]);
-    diff = static_cast<unsigned char>(diff | (static_cast<unsigned char>(given[i]) ^ e));
-  }
-  return diff == 0;
-}
-
-UpgradeVerdict CheckUpgrade(const UpgradeRequest& request, const std::optional<std::string>& token) {
+std::optional<ApiError> CheckUpgrade(const UpgradeRequest& request, const std::optional<std::string>& token,
+                                     const EdgePolicy* edge) {
   const UpgradeTarget target = ParseTarget(request.target);
-  if (target.path != kWsPath) return UpgradeVerdict::kNotFound;
-  if (!request.is_websocket_upgrade) return UpgradeVerdict::kNotUpgrade;
-  if (token) {
-    std::optional<std::string> given = BearerToken(request.authorization);
-    if (!given) given = target.token;
-    if (!given || !ConstantTimeEquals(*given, *token)) return UpgradeVerdict::kUnauthorized;
+  if (target.path != kWsPath) {
+    return MakeError(404, "not_found", "No WebSocket endpoint here: the path is " + std::string(kWsPath) + ".");
   }
-  return UpgradeVerdict::kAccept;
+  if (edge != nullptr) {
+    if (auto refused = edge->CheckHost(request.host)) return refused;
+    if (auto refused = edge->CheckOrigin(request.origin, "This WebSocket")) return refused;
+  }
+  if (!request.is_websocket_upgrade) {
+    return MakeError(426, "upgrade_required", "This endpoint needs a WebSocket upgrade request.");
+  }
+  if (token) {
+    std::optional<std::string_view> given = BearerToken(request.authorization);
+    if (!given && target.token) given = std::string_view(*target.token);
+    if (!given || !TokenMatches(*token, *given)) {
+      return MakeError(401, "unauthorized", "A valid token is required: send \"Authorization: Bearer <token>\" or ?token=<token>.");
+    }
+  }
+  return std::nullopt;
 }
 
 }  // namespace mecanumd::server::ws

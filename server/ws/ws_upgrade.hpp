@@ -1,7 +1,11 @@
 #pragma once
 // The checks of an upgrade request to /api/v1/ws, before any WebSocket byte:
-// path, token (Authorization: Bearer or ?token=, compared in constant time)
-// and capacity. Pure functions; the Beast session answers the HTTP status.
+// path, Host and Origin (the same EdgePolicy as REST), that it is an upgrade,
+// and the token (Authorization: Bearer or ?token=, the same check as REST).
+// Pure functions; the Beast session answers the HTTP status.
+
+#include "server/api_error.hpp"
+#include "server/edge/edge_policy.hpp"
 
 #include <optional>
 #include <string>
@@ -19,21 +23,19 @@ struct UpgradeTarget {
 /// Splits "/api/v1/ws?token=abc&x=1" into path and token.
 [[nodiscard]] UpgradeTarget ParseTarget(std::string_view target);
 
-/// The token of an "Authorization: Bearer <token>" header value (scheme case-insensitive).
-[[nodiscard]] std::optional<std::string> BearerToken(std::string_view authorization);
-
-/// Compares without an early exit, so the time does not reveal how much of a guess was right.
-[[nodiscard]] bool ConstantTimeEquals(std::string_view given, std::string_view expected);
-
-enum class UpgradeVerdict { kAccept, kNotFound, kNotUpgrade, kUnauthorized };
-
 struct UpgradeRequest {
   std::string_view target;
-  std::string_view authorization;  ///< empty if absent
+  std::string_view authorization;         ///< empty if absent
+  std::optional<std::string_view> host;   ///< the Host header, if present
+  std::optional<std::string_view> origin; ///< the Origin header, if present (browsers always send it)
   bool is_websocket_upgrade{false};
 };
 
-/// The decision for everything but capacity (which needs the live client count).
-[[nodiscard]] UpgradeVerdict CheckUpgrade(const UpgradeRequest& request, const std::optional<std::string>& token);
+/// The decision for everything but capacity (which needs the live client
+/// count): nullopt to accept, else the refusal (404 not_found, 421
+/// host_not_allowed, 403 origin_not_allowed, 426 upgrade_required, 401
+/// unauthorized, in that order). `edge` null: no Host/Origin checks.
+[[nodiscard]] std::optional<ApiError> CheckUpgrade(const UpgradeRequest& request, const std::optional<std::string>& token,
+                                                   const EdgePolicy* edge);
 
 }  // namespace mecanumd::server::ws

@@ -204,6 +204,40 @@ TEST(ConfigToJson, RoundTripsScriptedSimFaultsByWheelName) {
   EXPECT_FALSE(ConfigToJson(ConfigFromJson(PaperJson(), "x"))["drive"]["sim"].contains("faults"));
 }
 
+TEST(ConfigLoader, ReadsFeedbackCorruptionsAsScriptedFaults) {
+  json j = PaperJson();
+  j["drive"]["sim"]["faults"] = json::array({{{"wheel", "rear_right"}, {"fault", "nan_speed"}, {"at_s", 1}}});
+  const RobotConfig c = ConfigFromJson(j, "x");
+  ASSERT_EQ(c.drive.sim.faults.size(), 1U);
+  EXPECT_EQ(c.drive.sim.faults[0].corruption, SimFeedbackCorruption::kNanSpeed);
+  EXPECT_EQ(c.drive.sim.faults[0].fault, DriveFault::kNone);
+  EXPECT_EQ(ConfigToJson(c)["drive"]["sim"]["faults"][0]["fault"], "nan_speed");  // round trip
+}
+
+TEST(ConfigLoader, ReadsAndChecksTheAllowLists) {
+  json j = PaperJson();
+  j["server"]["allowed_hosts"] = json::array({"robot.lan", "Robot-2"});
+  j["server"]["allowed_origins"] = json::array({"https://ops.example", "http://10.0.0.2:3000", "http://[::1]:8080"});
+  const RobotConfig c = ConfigFromJson(j, "x");
+  EXPECT_EQ(c.server.allowed_hosts, (std::vector<std::string>{"robot.lan", "Robot-2"}));
+  EXPECT_EQ(c.server.allowed_origins.size(), 3U);
+  EXPECT_EQ(ConfigToJson(c)["server"]["allowed_origins"][1], "http://10.0.0.2:3000");
+
+  json bad_host = PaperJson();
+  bad_host["server"]["allowed_hosts"] = json::array({"ok", "http://robot"});
+  EXPECT_EQ(std::string(ErrorOf(bad_host).what()).rfind("config/x.json: /server/allowed_hosts/1: must be a host name", 0), 0U)
+      << ErrorOf(bad_host).what();
+  json bad_origin = PaperJson();
+  for (const char* origin : {"robot.lan", "https://ops.example/", "ftp://x", "http://x:0", "http://x:99999", "http://"}) {
+    bad_origin["server"]["allowed_origins"] = json::array({origin});
+    EXPECT_EQ(std::string(ErrorOf(bad_origin).what()).rfind("config/x.json: /server/allowed_origins/0: must be an origin", 0), 0U)
+        << origin << ": " << ErrorOf(bad_origin).what();
+  }
+  json not_array = PaperJson();
+  not_array["server"]["allowed_hosts"] = "robot.lan";
+  EXPECT_STREQ(ErrorOf(not_array).what(), "config/x.json: /server/allowed_hosts: must be an array of strings (got \"robot.lan\")");
+}
+
 TEST(ConfigLoader, RejectsBadScriptedSimFaultsNamingThePath) {
   const auto error_with = [](const json& fault) {
     json j = PaperJson();
@@ -214,7 +248,8 @@ TEST(ConfigLoader, RejectsBadScriptedSimFaultsNamingThePath) {
             "config/x.json: /drive/sim/faults/1/wheel: must name a wheel (front_left, front_right, rear_right, rear_left) "
             "(got \"x\")");
   EXPECT_EQ(error_with({{"wheel", "rear_left"}, {"fault", "on_fire"}, {"at_s", 1}}),
-            "config/x.json: /drive/sim/faults/1/fault: must be one of drive_error, stalled, encoder_frozen (got \"on_fire\")");
+            "config/x.json: /drive/sim/faults/1/fault: must be one of drive_error, stalled, encoder_frozen, nan_speed, "
+            "impossible_speed, nan_position (got \"on_fire\")");
   EXPECT_EQ(error_with({{"wheel", "rear_left"}, {"fault", "stalled"}, {"at_s", -0.5}}),
             "config/x.json: /drive/sim/faults/1/at_s: must be >= 0 (got -0.5)");
   EXPECT_EQ(error_with({{"wheel", "rear_left"}, {"fault", "stalled"}}), "config/x.json: /drive/sim/faults/1/at_s: is required");

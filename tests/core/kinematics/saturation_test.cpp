@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include <cmath>
 #include <cstdint>
 #include <random>
@@ -136,6 +138,27 @@ TEST(Saturation, NegativeBindingWheelKeepsItsSign) {
   EXPECT_EQ(sat.wheel_speed_rad_s[0], -30.0);
   EXPECT_DOUBLE_EQ(sat.wheel_speed_rad_s[1], 10.0);
   EXPECT_EQ(sat.wheel_speed_rad_s[2], 0.0);
+}
+
+TEST(Saturation, NonFiniteInputIsRefusedNeverPassedThrough) {
+  WheelVector limits(3);
+  limits << 10, 10, 10;
+  for (double bad : {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()}) {
+    WheelVector u(3);
+    u << 1.0, bad, 2.0;
+    const SaturatedWheelSpeeds sat = DesaturateWheelSpeeds(u, limits);
+    EXPECT_FALSE(sat.valid);
+    EXPECT_EQ(sat.scale, 0.0);
+    ASSERT_TRUE(sat.limiting_wheel);
+    EXPECT_EQ(sat.limiting_wheel->value, 1);
+    EXPECT_TRUE((sat.wheel_speed_rad_s.array() == 0.0).all());
+  }
+  WheelVector u(3);
+  u << 1, 2, 3;
+  WheelVector nan_limit = limits;
+  nan_limit[2] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(DesaturateWheelSpeeds(u, nan_limit).valid);
+  EXPECT_TRUE(DesaturateWheelSpeeds(u, limits).valid);
 }
 
 }  // namespace

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+
 namespace mecanumd {
 namespace {
 
@@ -60,6 +62,27 @@ TEST(AccelLimit, RepeatedStepsReachTheTargetExactly) {
   }
   EXPECT_EQ(u, target);
   EXPECT_EQ(cycles, 167);  // ceil(10 / 0.06)
+}
+
+TEST(AccelLimit, NonFiniteInputIsRefusedNeverPassedThrough) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  WheelVector prev(2), target(2), step(2);
+  prev << 1.0, 2.0;
+  target << nan, 2.0;
+  step << 0.1, 0.1;
+  AccelLimitedWheelSpeeds out = LimitWheelAcceleration(prev, target, step);
+  EXPECT_FALSE(out.valid);
+  ASSERT_TRUE(out.limiting_wheel);
+  EXPECT_EQ(out.limiting_wheel->value, 0);
+  EXPECT_TRUE((out.wheel_speed_rad_s.array() == 0.0).all());
+  target << 1.0, 2.0;
+  prev << 1.0, nan;
+  EXPECT_FALSE(LimitWheelAcceleration(prev, target, step).valid);
+  prev << 1.0, 2.0;
+  step << 0.1, nan;
+  EXPECT_FALSE(LimitWheelAcceleration(prev, target, step).valid);
+  step << 0.1, 0.1;
+  EXPECT_TRUE(LimitWheelAcceleration(prev, target, step).valid);
 }
 
 }  // namespace

@@ -297,17 +297,49 @@ TEST_F(ControlLoopTest, EStopLatchesRefusesMotionAndStaysStillAfterClearUntilNew
   EXPECT_NEAR(t.wheels[0].command_rad_s, 10.0, 1e-9);
 }
 
-TEST_F(ControlLoopTest, CommandsOfOneCycleAreAppliedInOrder) {
-  // twist (accepted), e-stop, twist (rejected), clear, twist (accepted: newest wins).
+TEST_F(ControlLoopTest, EStopActsBeforeEveryQueuedCommand) {
+  // twist (queued), e-stop (the latch, not the queue), twist (queued): the
+  // latch is applied first, so both queued twists are refused.
   Submit(TwistCommand(0.1, 0.0, 0.0));
-  Submit(SimpleCommand(CommandKind::kEStop));
-  Submit(TwistCommand(0.2, 0.0, 0.0));
-  Submit(SimpleCommand(CommandKind::kEStopClear));
+  loop_->RequestEStop();
+  EXPECT_TRUE(loop_->estop_latched());
   Submit(TwistCommand(0.3, 0.0, 0.0));
   Telemetry t = StepFor(kDt);
-  EXPECT_EQ(t.rejected_commands, 1U);
+  EXPECT_EQ(t.rejected_commands, 2U);
+  EXPECT_EQ(t.mode, Mode::kEStop);
+  loop_->RequestEStopClear();
+  EXPECT_FALSE(loop_->estop_latched());
+  Submit(TwistCommand(0.3, 0.0, 0.0));
+  t = StepFor(kDt);
   EXPECT_EQ(t.mode, Mode::kMoving);
   EXPECT_NEAR(t.command_twist[1], 0.3, 1e-12);
+}
+
+TEST_F(ControlLoopTest, EStopTakesEffectInTheNextCycleHoweverFullTheQueueIs) {
+  HoldFor(TwistCommand(0.5, 0.0, 0.0), 0.3);
+  std::size_t queued = 0;
+  while (loop_->TrySubmit(TwistCommand(0.5, 0.0, 0.0))) ++queued;
+  EXPECT_EQ(queued, kCommandQueueCapacity);
+  Command estop;
+  estop.kind = CommandKind::kEStop;
+  EXPECT_TRUE(loop_->TrySubmit(estop));  // never queued, never refused
+  const Telemetry t = StepFor(kDt);
+  EXPECT_EQ(t.mode, Mode::kEStop);
+  EXPECT_TRUE(t.estop);
+  EXPECT_EQ(t.rejected_commands, kCommandQueueCapacity);
+}
+
+TEST_F(ControlLoopTest, AnEStopClearedBeforeTheLoopSawItStillCancelsMotion) {
+  HoldFor(TwistCommand(0.5, 0.0, 0.0), 0.3);
+  loop_->RequestEStop();
+  loop_->RequestEStopClear();
+  const Telemetry t = StepFor(kDt);
+  EXPECT_NE(t.mode, Mode::kMoving);
+  EXPECT_EQ(t.reason, Reason::kEStopCleared);
+  EXPECT_FALSE(t.estop);
+  const auto events = DrainEvents();
+  EXPECT_TRUE(HasEvent(events, LoopEventKind::kEStopLatched));
+  EXPECT_TRUE(HasEvent(events, LoopEventKind::kEStopCleared));
 }
 
 TEST_F(ControlLoopTest, InjectedDriveErrorZeroesEveryWheelInTheSameCycleAndIsReported) {
@@ -476,6 +508,99 @@ TEST(ControlLoopStepping, SameCommandsGiveBitIdenticalTelemetry) {
   EXPECT_EQ(a.pose, b.pose);
   EXPECT_EQ(a.measured_twist, b.measured_twist);
   EXPECT_GT(a.pose.x_m, 0.1);
+}
+
+}  // namespace
+}  // namespace mecanumd
+
+namespace mecanumd {
+namespace {
+
+class FeedbackCheckTest : public ::testing::TestWithParam<SimFeedbackCorruption> {};
+
+TEST_P(FeedbackCheckTest, InvalidFeedbackIsAFaultForThatWheelAndNeverReachesOdometry) {
+  const RobotConfig config = testing::PaperConfig();
+  auto made = testing::MakeLoopOnSim(config);
+  made.loop->Start();
+  for (int i = 0; i < 300; ++i) {
+    if (i % 100 == 0) ASSERT_TRUE(made.loop->TrySubmit(testing::TwistCommand(0.5, 0.0, 0.2)));
+    made.loop->Step(kDt);
+  }
+  const Telemetry moving = made.loop->ReadTelemetry();
+  ASSERT_EQ(moving.mode, Mode::kMoving);
+
+  made.drive->InjectFeedbackCorruption(WheelIndex{1}, GetParam());
+  made.loop->Step(kDt);
+  const Telemetry t = made.loop->ReadTelemetry();
+  EXPECT_EQ(t.mode, Mode::kFault);
+  EXPECT_EQ(t.fault_wheel, 1);
+  EXPECT_EQ(t.fault, DriveFault::kInvalidFeedback);
+  EXPECT_EQ(t.wheels[1].fault, DriveFault::kInvalidFeedback);
+  for (std::size_t i = 0; i < 4; ++i) EXPECT_EQ(t.wheels[i].command_rad_s, 0.0) << "wheel " << i;  // in this very cycle
+  EXPECT_TRUE(std::isfinite(t.pose.x_m) && std::isfinite(t.pose.y_m) && std::isfinite(t.pose.theta_rad));
+  EXPECT_TRUE(std::isfinite(t.measured_twist.vx_m_s) && std::isfinite(t.measured_twist.wz_rad_s));
+  EXPECT_TRUE(std::isfinite(t.wheels[1].measured_rad_s) && std::isfinite(t.wheels[1].position_rad));
+
+  // It stays a fault while the drive keeps reporting it, and clears when it stops.
+  for (int i = 0; i < 50; ++i) made.loop->Step(kDt);
+  EXPECT_EQ(made.loop->ReadTelemetry().mode, Mode::kFault);
+  EXPECT_TRUE(std::isfinite(made.loop->ReadTelemetry().pose.x_m));
+  Command clear;
+  clear.kind = CommandKind::kFaultClear;
+  ASSERT_TRUE(made.loop->TrySubmit(clear));
+  made.loop->Step(kDt);
+  made.loop->Step(kDt);
+  EXPECT_EQ(made.loop->ReadTelemetry().mode, Mode::kIdle);
+}
+
+INSTANTIATE_TEST_SUITE_P(Corruptions, FeedbackCheckTest,
+                         ::testing::Values(SimFeedbackCorruption::kNanSpeed, SimFeedbackCorruption::kImpossibleSpeed,
+                                           SimFeedbackCorruption::kNanPosition));
+
+// A drive that is not active (not ready) gets zero, and the ramp starts from
+// zero again when it is back instead of jumping to the old command.
+class NotReadyDrive final : public Drive {
+ public:
+  explicit NotReadyDrive(std::size_t wheels) : wheels_(wheels) {}
+  [[nodiscard]] std::string_view kind() const override { return "test"; }
+  void Start() override {}
+  DriveStatus Write(const WheelVector& command_rad_s, double, double) override {
+    last_command_ = command_rad_s;
+    return ready_ ? DriveStatus::kOk : DriveStatus::kInactive;
+  }
+  DriveStatus Read(DriveFeedback& feedback, double, double) override {
+    feedback.wheel_count = static_cast<std::uint8_t>(wheels_);
+    return ready_ ? DriveStatus::kOk : DriveStatus::kInactive;
+  }
+  bool ClearFaults() override { return true; }
+  bool Stop(std::chrono::milliseconds) override { return true; }
+  bool ready_{true};
+  WheelVector last_command_;
+  std::size_t wheels_;
+};
+
+TEST(DriveNotReady, HoldsTheRampAtZero) {
+  const RobotConfig config = testing::PaperConfig();
+  auto drive = std::make_unique<NotReadyDrive>(4);
+  NotReadyDrive* d = drive.get();
+  ControlLoop loop(config, std::move(drive));
+  loop.Start();
+  const auto hold = [&](int cycles) {
+    for (int i = 0; i < cycles; ++i) {
+      if (i % 100 == 0) ASSERT_TRUE(loop.TrySubmit(testing::TwistCommand(0.5, 0.0, 0.0)));
+      loop.Step(kDt);
+    }
+  };
+  hold(400);
+  ASSERT_NEAR(loop.ReadTelemetry().wheels[0].command_rad_s, 10.0, 1e-9);
+  d->ready_ = false;
+  hold(100);
+  EXPECT_EQ(loop.ReadTelemetry().wheels[0].command_rad_s, 0.0);
+  EXPECT_FALSE(loop.ReadTelemetry().backend_ok);
+  d->ready_ = true;
+  hold(1);
+  // One cycle's worth of the 60 rad/s^2 ramp, not a step to 10 rad/s.
+  EXPECT_NEAR(d->last_command_[0], 60.0 * kDt, 1e-9);
 }
 
 }  // namespace

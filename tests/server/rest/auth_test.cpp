@@ -104,41 +104,6 @@ TEST(TokenFromConfig, EnvironmentOverridesTheConfigToken) {
   EXPECT_EQ(SendJson(client, "POST", "/api/v1/cmd/stop", json::object(), Bearer("from-env")).status, 200);
 }
 
-TEST(ConstantTimeEquals, ComparesWholeStrings) {
-  using server::ConstantTimeEquals;
-  EXPECT_TRUE(ConstantTimeEquals("abc", "abc"));
-  EXPECT_FALSE(ConstantTimeEquals("abc", "abd"));
-  EXPECT_FALSE(ConstantTimeEquals("abc", "ab"));
-  EXPECT_FALSE(ConstantTimeEquals("abc", "abcabc"));  // the index wraps; the length check still fails
-  EXPECT_FALSE(ConstantTimeEquals("abc", ""));
-  EXPECT_FALSE(ConstantTimeEquals("", ""));  // no token configured never matches
-  EXPECT_FALSE(ConstantTimeEquals(std::string("a\0b", 3), std::string("a\0c", 3)));
-}
-
-TEST(ConstantTimeEquals, TakesTheSameTimeWhereverTheFirstDifferenceIs) {
-  // A coarse guard, not a proof: comparing a 4 KiB token against a guess that
-  // differs in the first byte and one that differs in the last byte must cost
-  // about the same (a short-circuit compare would differ ~4000x).
-  using server::ConstantTimeEquals;
-  const std::string token(4096, 'k');
-  std::string first = token, last = token;
-  first.front() = 'x';
-  last.back() = 'x';
-  const auto time = [&](const std::string& guess) {
-    const auto start = std::chrono::steady_clock::now();
-    bool any = false;
-    for (int i = 0; i < 2000; ++i) any |= ConstantTimeEquals(token, guess);
-    EXPECT_FALSE(any);
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  };
-  double t_first = 1e9, t_last = 1e9;
-  for (int round = 0; round < 5; ++round) {  // best of 5 against scheduling noise
-    t_first = std::min(t_first, time(first));
-    t_last = std::min(t_last, time(last));
-  }
-  EXPECT_GT(t_first / t_last, 0.5) << t_first << " vs " << t_last;
-  EXPECT_LT(t_first / t_last, 2.0) << t_first << " vs " << t_last;
-}
 
 }  // namespace
 }  // namespace mecanumd::server_test

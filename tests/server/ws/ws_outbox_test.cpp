@@ -93,31 +93,41 @@ TEST(Upgrade, ParsesPathAndPercentDecodedToken) {
   EXPECT_EQ(ParseTarget("/api/v1/ws?tokens=1").token, std::nullopt);
 }
 
-TEST(Upgrade, ReadsBearerCaseInsensitively) {
-  EXPECT_EQ(BearerToken("Bearer abc"), "abc");
-  EXPECT_EQ(BearerToken("bearer   abc "), "abc");
-  EXPECT_EQ(BearerToken("Basic abc"), std::nullopt);
-  EXPECT_EQ(BearerToken("Bearer "), std::nullopt);
-}
-
-TEST(Upgrade, ConstantTimeEqualsComparesWholeStrings) {
-  EXPECT_TRUE(ConstantTimeEquals("secret", "secret"));
-  EXPECT_FALSE(ConstantTimeEquals("secreT", "secret"));
-  EXPECT_FALSE(ConstantTimeEquals("secret1", "secret"));
-  EXPECT_FALSE(ConstantTimeEquals("secre", "secret"));
-  EXPECT_FALSE(ConstantTimeEquals("", "secret"));
-  EXPECT_TRUE(ConstantTimeEquals("", ""));
-}
-
 TEST(Upgrade, ChecksPathThenUpgradeThenToken) {
   const std::optional<std::string> token = "s3";
-  EXPECT_EQ(CheckUpgrade({"/other", "", true}, token), UpgradeVerdict::kNotFound);
-  EXPECT_EQ(CheckUpgrade({"/api/v1/ws", "", false}, token), UpgradeVerdict::kNotUpgrade);
-  EXPECT_EQ(CheckUpgrade({"/api/v1/ws", "", true}, token), UpgradeVerdict::kUnauthorized);
-  EXPECT_EQ(CheckUpgrade({"/api/v1/ws?token=no", "", true}, token), UpgradeVerdict::kUnauthorized);
-  EXPECT_EQ(CheckUpgrade({"/api/v1/ws?token=s3", "", true}, token), UpgradeVerdict::kAccept);
-  EXPECT_EQ(CheckUpgrade({"/api/v1/ws", "Bearer s3", true}, token), UpgradeVerdict::kAccept);
-  EXPECT_EQ(CheckUpgrade({"/api/v1/ws", "", true}, std::nullopt), UpgradeVerdict::kAccept);
+  const auto status = [&](UpgradeRequest r, const std::optional<std::string>& t) {
+    const auto refused = CheckUpgrade(r, t, nullptr);
+    return refused ? refused->status : 0;
+  };
+  EXPECT_EQ(status({"/other", "", {}, {}, true}, token), 404);
+  EXPECT_EQ(status({"/api/v1/ws", "", {}, {}, false}, token), 426);
+  EXPECT_EQ(status({"/api/v1/ws", "", {}, {}, true}, token), 401);
+  EXPECT_EQ(status({"/api/v1/ws?token=no", "", {}, {}, true}, token), 401);
+  EXPECT_EQ(status({"/api/v1/ws?token=s3", "", {}, {}, true}, token), 0);
+  EXPECT_EQ(status({"/api/v1/ws", "Bearer s3", {}, {}, true}, token), 0);
+  EXPECT_EQ(status({"/api/v1/ws", "Bearer s3x", {}, {}, true}, token), 401);
+  EXPECT_EQ(status({"/api/v1/ws", "", {}, {}, true}, std::nullopt), 0);
+}
+
+TEST(Upgrade, ChecksHostAndOriginBeforeTheToken) {
+  EdgePolicySettings s;
+  s.machine_names = {"robot"};
+  s.http_port = 8080;
+  const EdgePolicy edge(s);
+  const std::optional<std::string> token = "s3";
+  const auto refused = [&](std::optional<std::string_view> host, std::optional<std::string_view> origin) {
+    return CheckUpgrade({"/api/v1/ws", "Bearer s3", host, origin, true}, token, &edge);
+  };
+  EXPECT_FALSE(refused("127.0.0.1:8081", std::nullopt));
+  EXPECT_FALSE(refused("robot:8081", "http://robot:8080"));
+  EXPECT_FALSE(refused("localhost:8081", "http://localhost:8080"));
+  ASSERT_TRUE(refused("attacker.example:8081", std::nullopt));
+  EXPECT_EQ(refused("attacker.example:8081", std::nullopt)->status, 421);
+  ASSERT_TRUE(refused("127.0.0.1:8081", "http://attacker.example"));
+  EXPECT_EQ(refused("127.0.0.1:8081", "http://attacker.example")->status, 403);
+  EXPECT_EQ(refused("127.0.0.1:8081", "http://attacker.example")->code, "origin_not_allowed");
+  // The refusal comes before the token: a page cannot probe tokens.
+  EXPECT_EQ(CheckUpgrade({"/api/v1/ws", "", "127.0.0.1", "http://attacker.example", true}, token, &edge)->status, 403);
 }
 
 }  // namespace

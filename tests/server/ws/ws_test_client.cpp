@@ -129,8 +129,11 @@ int WsTestClient::Connect(int port, const WsClientOptions& options) {
   const tcp::endpoint ep(net::ip::make_address(options.host), static_cast<unsigned short>(port));
   socket.open(ep.protocol());
   if (options.rcvbuf_bytes > 0) socket.set_option(net::socket_base::receive_buffer_size(options.rcvbuf_bytes));
-  m.ws.set_option(websocket::stream_base::decorator([bearer = options.bearer](websocket::request_type& req) {
+  m.ws.set_option(websocket::stream_base::decorator([bearer = options.bearer, origin = options.origin,
+                                                     host = options.host_header](websocket::request_type& req) {
     if (bearer) req.set(http::field::authorization, "Bearer " + *bearer);
+    if (origin) req.set(http::field::origin, *origin);
+    if (host) req.set(http::field::host, *host);
   }));
   m.ws.read_message_max(64u << 20);
   auto response = std::make_shared<websocket::response_type>();

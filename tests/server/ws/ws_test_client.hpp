@@ -28,6 +28,8 @@ struct WsClientOptions {
   std::string host{"127.0.0.1"};
   std::string target{"/api/v1/ws"};
   std::optional<std::string> bearer;  ///< sent as "Authorization: Bearer <token>"
+  std::optional<std::string> origin;  ///< sent as "Origin: <origin>" (what a browser page sends)
+  std::optional<std::string> host_header;  ///< overrides the Host header (DNS-rebinding tests)
   int rcvbuf_bytes{0};                ///< > 0: SO_RCVBUF before connecting
   bool read{true};                    ///< false: never read after the handshake
   bool keep_messages{true};           ///< false: count telemetry only (benchmark)
