@@ -523,7 +523,9 @@ TEST_P(FeedbackCheckTest, InvalidFeedbackIsAFaultForThatWheelAndNeverReachesOdom
   auto made = testing::MakeLoopOnSim(config);
   made.loop->Start();
   for (int i = 0; i < 300; ++i) {
-    if (i % 100 == 0) ASSERT_TRUE(made.loop->TrySubmit(testing::TwistCommand(0.5, 0.0, 0.2)));
+    if (i % 100 == 0) {
+      ASSERT_TRUE(made.loop->TrySubmit(testing::TwistCommand(0.5, 0.0, 0.2)));
+    }
     made.loop->Step(kDt);
   }
   const Telemetry moving = made.loop->ReadTelemetry();
@@ -587,7 +589,9 @@ TEST(DriveNotReady, HoldsTheRampAtZero) {
   loop.Start();
   const auto hold = [&](int cycles) {
     for (int i = 0; i < cycles; ++i) {
-      if (i % 100 == 0) ASSERT_TRUE(loop.TrySubmit(testing::TwistCommand(0.5, 0.0, 0.0)));
+      if (i % 100 == 0) {
+        ASSERT_TRUE(loop.TrySubmit(testing::TwistCommand(0.5, 0.0, 0.0)));
+      }
       loop.Step(kDt);
     }
   };

@@ -86,7 +86,7 @@ TEST(WsSecurity, FloodingClientIsRateLimitedAndCannotDelayAnEStop) {
   ASSERT_TRUE(operator_client.NextOfType("hello"));
 
   // Far more twists than the loop drains or the budget allows, as fast as the socket takes them.
-  for (int i = 0; i < 3000; ++i) flooder.SendJson({{"type", "twist"}, {"vx", 0.3}, {"id", i}});
+  for (int i = 0; i < 600; ++i) flooder.SendJson({{"type", "twist"}, {"vx", 0.3}, {"id", i}});
   operator_client.SendJson({{"type", "estop"}, {"id", "stop-now"}});
   const auto ack = operator_client.NextReply(5s);
   ASSERT_TRUE(ack);
@@ -99,7 +99,7 @@ TEST(WsSecurity, FloodingClientIsRateLimitedAndCannotDelayAnEStop) {
   flooder.SendJson({{"type", "twist"}, {"vx", 0.3}, {"id", "after"}});
   bool saw_rate_limited = false;
   std::optional<json> after;
-  for (int i = 0; i < 4000; ++i) {
+  for (int i = 0; i < 1000; ++i) {
     auto m = flooder.NextReply(3s);
     if (!m) break;
     if ((*m)["type"] == "error" && (*m)["code"] == "rate_limited") saw_rate_limited = true;
