@@ -34,6 +34,8 @@ add_library(mecanumd_http STATIC
   http/router.cpp
   http/http_metrics.cpp
   http/http_server.cpp
+  http/http_front.cpp
+  http/head_scanner.cpp
   http/routes_state.cpp
   http/routes_commands.cpp
   http/routes_config.cpp

@@ -19,11 +19,13 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <cerrno>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <pthread.h>
+#include <sys/resource.h>
 #include <thread>
 
 namespace {
@@ -40,6 +42,28 @@ sigset_t BlockShutdownSignals() {
   sigaddset(&set, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &set, nullptr);
   return set;
+}
+
+// Every HTTP and WebSocket connection is a descriptor; the soft limit is
+// often 1024 while the hard one allows far more. The HTTP edge caps its own
+// connections, so this only keeps other parts (WebSocket clients, drives,
+// logs) from running out first.
+void RaiseOpenFilesLimit() {
+  rlimit limit{};
+  if (getrlimit(RLIMIT_NOFILE, &limit) != 0) return;
+  if (limit.rlim_cur >= limit.rlim_max) {
+    spdlog::info("open files limit {}", static_cast<unsigned long long>(limit.rlim_cur));
+    return;
+  }
+  const rlim_t before = limit.rlim_cur;
+  limit.rlim_cur = limit.rlim_max;
+  if (setrlimit(RLIMIT_NOFILE, &limit) == 0) {
+    spdlog::info("open files limit raised from {} to {}", static_cast<unsigned long long>(before),
+                 static_cast<unsigned long long>(limit.rlim_max));
+  } else {
+    spdlog::warn("open files limit stays {}: cannot raise it to {}: {}", static_cast<unsigned long long>(before),
+                 static_cast<unsigned long long>(limit.rlim_max), std::strerror(errno));
+  }
 }
 
 std::string HostForLog(const std::string& address) { return address.find(':') != std::string::npos ? "[" + address + "]" : address; }
@@ -156,6 +180,7 @@ int main(int argc, char** argv) {
   }
   spdlog::set_level(spdlog::level::from_str(config.server.log_level));
   spdlog::flush_on(spdlog::level::info);
+  RaiseOpenFilesLimit();
 
   const sigset_t signals = BlockShutdownSignals();
   try {

@@ -1,5 +1,6 @@
 #include "server/http/http_server.hpp"
 
+#include "server/http/http_front.hpp"
 #include "server/http/routes.hpp"
 #include "server/request_json.hpp"
 
@@ -10,21 +11,24 @@
 #include <atomic>
 #include <stdexcept>
 
-#include <sys/socket.h>
-
 namespace mecanumd::server {
 
 using namespace std::chrono_literals;
 
 namespace {
 
-// Bounds on slow or idle clients: a connection that sends nothing for this
-// long is closed, so no input can hold a worker forever.
-constexpr std::chrono::seconds kReadTimeout = 5s;
+// The HTTP edge's limits (docs/api.md, "Limits"). The accept front
+// (http_front.hpp) enforces them before a worker sees a request; httplib's
+// own settings below repeat them as defence in depth.
+constexpr std::chrono::seconds kRequestTimeout = 5s;  // a whole request; also the keep-alive idle time
 constexpr std::chrono::seconds kWriteTimeout = 5s;
 constexpr time_t kKeepAliveTimeout_s = 5;
-// Workers: each keep-alive connection holds one while it is open.
-constexpr std::size_t kWorkerThreads = 16;
+constexpr std::size_t kMaxHeaderLineBytes = 8 * 1024;
+constexpr std::size_t kMaxHeadBytes = 16 * 1024;
+constexpr std::size_t kMaxConnections = 256;
+constexpr std::size_t kMaxRequestsPerConnection = 100;
+// Workers only run handlers (the front does all network waiting), so a few suffice.
+constexpr std::size_t kWorkerThreads = 4;
 
 thread_local std::optional<std::chrono::steady_clock::time_point> t_request_start;
 
@@ -44,7 +48,21 @@ struct HttpServer::Impl {
         config(config_in),
         ws_port(options.ws_port),
         router(server, RouterOptions{options.token, options.protect_reads, options.edge}),
-        ctx{loop, commands, config, options, metrics, ws_port} {}
+        ctx{loop, commands, config, options, metrics, ws_port},
+        front(FrontOptions(options), server, metrics.edge()) {}
+
+  static HttpFrontOptions FrontOptions(const HttpServerOptions& o) {
+    HttpFrontOptions f;
+    f.bind = o.bind;
+    f.port = o.port;
+    f.limits = HeadLimits{kMaxHeaderLineBytes, kMaxHeadBytes, kMaxBodyBytes};
+    f.request_timeout = kRequestTimeout;
+    f.write_timeout = kWriteTimeout;
+    f.max_connections = kMaxConnections;
+    f.max_requests_per_connection = kMaxRequestsPerConnection;
+    f.workers = kWorkerThreads;
+    return f;
+  }
 
   void Setup();
   httplib::Server::HandlerResponse OnError(const httplib::Request& req, httplib::Response& res);
@@ -57,28 +75,22 @@ struct HttpServer::Impl {
   ConfigStore& config;
   std::atomic<int> ws_port;
   HttpMetrics metrics;
-  httplib::Server server;
+  ProcessingServer server;
   Router router;
   RouteContext ctx;
+  HttpFront front;  // owns the sockets; `server` only processes requests
   int port{-1};
 };
 
 void HttpServer::Impl::Setup() {
-  server.new_task_queue = [] { return new httplib::ThreadPool(kWorkerThreads); };
-  // Without TCP_NODELAY every small reply waits for the peer's delayed ACK (~40 ms).
-  server.set_tcp_nodelay(true);
-  // cpp-httplib 0.11.4's default socket options set SO_REUSEPORT, which lets a
-  // second mecanumd bind the same port and silently take half the requests
-  // (commands split between two controllers). SO_REUSEADDR alone still allows
-  // a quick restart, and a port in use fails the bind as it should.
-  server.set_socket_options([](socket_t sock) {
-    int yes = 1;
-    setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof(yes));
-  });
+  // The sockets (bind, TCP_NODELAY, SO_REUSEADDR without SO_REUSEPORT,
+  // timeouts) belong to the front; these keep httplib's own checks and make
+  // its Keep-Alive header tell the front's real numbers.
   server.set_payload_max_length(kMaxBodyBytes);
-  server.set_read_timeout(kReadTimeout);
+  server.set_read_timeout(kRequestTimeout);
   server.set_write_timeout(kWriteTimeout);
   server.set_keep_alive_timeout(kKeepAliveTimeout_s);
+  server.set_keep_alive_max_count(kMaxRequestsPerConnection);
 
   server.set_pre_routing_handler([](const httplib::Request& req, httplib::Response&) {
     t_request_start = std::chrono::steady_clock::now();
@@ -186,11 +198,7 @@ HttpServer::~HttpServer() { Stop(); }
 
 void HttpServer::Bind() {
   const auto& o = impl_->options;
-  if (o.port == 0) {
-    impl_->port = impl_->server.bind_to_any_port(o.bind);
-  } else {
-    impl_->port = impl_->server.bind_to_port(o.bind, o.port) ? o.port : -1;
-  }
+  impl_->port = impl_->front.Bind() ? impl_->front.port() : -1;
   if (impl_->port < 0) {
     throw std::runtime_error("cannot listen for HTTP on " + o.bind + ":" + std::to_string(o.port) +
                              " (is the port in use, or the address not local?)");
@@ -199,9 +207,9 @@ void HttpServer::Bind() {
 
 int HttpServer::port() const { return impl_->port; }
 
-void HttpServer::Run() { impl_->server.listen_after_bind(); }
+void HttpServer::Run() { impl_->front.Run(); }
 
-void HttpServer::Stop() { impl_->server.stop(); }
+void HttpServer::Stop() { impl_->front.Stop(); }
 
 void HttpServer::SetWsPort(int ws_port) { impl_->ws_port = ws_port; }
 

@@ -112,6 +112,24 @@ void HttpCounts(Exposition& out, const HttpMetrics& metrics) {
   }
 }
 
+void HttpEdgeMetrics(Exposition& out, const HttpEdgeStats& s) {
+  out.Family("mecanumd_http_connections", "gauge", "Open HTTP connections.");
+  out.Sample("mecanumd_http_connections", "", s.connections_open);
+  out.Family("mecanumd_http_connections_accepted_total", "counter", "HTTP connections accepted since start.");
+  out.Sample("mecanumd_http_connections_accepted_total", "", s.connections_accepted);
+  out.Family("mecanumd_http_connections_evicted_total", "counter",
+             "HTTP connections closed at the connection cap because they had waited longest for their request.");
+  out.Sample("mecanumd_http_connections_evicted_total", "", s.connections_evicted);
+  out.Family("mecanumd_http_refused_total", "counter", "Requests or connections the HTTP edge refused before any route ran, by reason.");
+  for (std::size_t i = 0; i < s.refused.size(); ++i) {
+    out.Sample("mecanumd_http_refused_total", fmt::format("reason=\"{}\"", kEdgeRefusalNames[i]), s.refused[i]);
+  }
+  out.Family("mecanumd_http_timeouts_total", "counter", "HTTP connections closed by a deadline: kind=request (408), idle, write.");
+  for (std::size_t i = 0; i < s.timeouts.size(); ++i) {
+    out.Sample("mecanumd_http_timeouts_total", fmt::format("kind=\"{}\"", kEdgeTimeoutNames[i]), s.timeouts[i]);
+  }
+}
+
 void WsMetrics(Exposition& out, const WsStats& s) {
   out.Family("mecanumd_websocket_clients", "gauge", "Connected WebSocket clients.");
   out.Sample("mecanumd_websocket_clients", "", s.clients);
@@ -138,6 +156,7 @@ void RegisterMetricsRoutes(Router& router, const RouteContext& ctx) {
     LoopMetrics(out, t);
     RobotMetrics(out, t, *ctx.config.kinematics());
     HttpCounts(out, ctx.metrics);
+    HttpEdgeMetrics(out, ctx.metrics.EdgeSnapshot());
     WsMetrics(out, ctx.options.ws_stats ? ctx.options.ws_stats() : WsStats{});
     res.status = 200;
     res.set_content(out.text(), "text/plain; version=0.0.4; charset=utf-8");

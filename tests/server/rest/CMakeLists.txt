@@ -14,6 +14,7 @@ add_executable(rest_api_test
   command_service_test.cpp
   faults_test.cpp
   security_test.cpp
+  edge_test.cpp
 )
 target_link_libraries(rest_api_test PRIVATE mecanumd_server_test_support mecanumd_http PkgConfig::HTTPLIB nlohmann_json::nlohmann_json GTest::gtest_main)
 target_include_directories(rest_api_test PRIVATE ${PROJECT_SOURCE_DIR})
