@@ -1,6 +1,8 @@
-#include "server/http/http_front.hpp"
-
+// Eigen (via request_json.hpp) before httplib.h: httplib includes <resolv.h>,
+// whose `#define _res` breaks Eigen's headers.
 #include "server/request_json.hpp"
+
+#include "server/http/http_front.hpp"
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>

@@ -177,7 +177,7 @@ TEST(HeadScanner, RefusesContentLengthsThatAreNotOneWholeNumber) {
 }
 
 TEST(HeadScanner, RefusesFramingItCannotTrust) {
-  for (const std::string bytes : {
+  for (const std::string& bytes : {
            std::string("GET / HTTP/1.1\nHost: x\n\n"),                         // bare LF
            std::string("GET / HTTP/1.1\r\nHost: x\r\n folded\r\n\r\n"),        // obs-fold
            std::string("GET / HTTP/1.1\r\nContent-Length : 5\r\n\r\n"),        // space before ':'

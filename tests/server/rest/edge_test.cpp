@@ -215,6 +215,7 @@ TEST(HttpEdge, ConnectionsOverTheCapEvictTheSlowestNotTheNewRequest) {
 
 // Sends `head`, then pumps `body_bytes` of body (chunked framing if `chunked`)
 // from another thread until done or the server closes, while the reply is read.
+// (A bare cpp-httplib 0.11.4 would read, and hold, the whole chunked body first.)
 struct BigUpload {
   RawConn::Response reply;
   std::size_t sent{0};
@@ -235,9 +236,10 @@ BigUpload Upload(int port, const std::string& head, std::size_t body_bytes, bool
     if (chunked) (void)conn.Send("0\r\n\r\n");
   });
   result.reply = conn.Read(10s);
-  // The server closes after its refusal (after draining a little), which ends the pump.
-  shutdown(conn.fd(), SHUT_RDWR);
+  // The pump goes on until the server closes (it drains, unbuffered, for up
+  // to 2 s after its refusal) or all of the body is sent.
   pump.join();
+  shutdown(conn.fd(), SHUT_RDWR);
   result.sent = sent;
   return result;
 }
