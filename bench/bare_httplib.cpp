@@ -1,9 +1,11 @@
 // The baseline of bench/http_bench.sh: a bare cpp-httplib server that answers
 // GET /api/v1/state with a fixed body (the bytes of a real mecanumd state,
-// read from a file), with the same server settings as mecanumd's REST server
-// (TCP_NODELAY, 16 workers, SO_REUSEADDR). The gap between the two is the
-// cost of mecanumd's handler: telemetry read, JSON serialisation, routing
-// wrapper, access log and request counting.
+// read from a file), on cpp-httplib's own accept loop (TCP_NODELAY, 16
+// workers, SO_REUSEADDR). mecanumd processes requests with the same httplib
+// code but reads and writes them through its own accept front
+// (server/http/http_front.hpp, 4 workers); the gap between the two is the
+// cost of mecanumd's handler (telemetry read, JSON serialisation, routing
+// wrapper, access log and request counting) plus that of the front.
 //
 //   bare_httplib --body FILE [--port N]   (port 0 or absent: a free port)
 // Prints "listening http=127.0.0.1:PORT" once bound.

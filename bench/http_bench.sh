@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # HTTP benchmark: mecanumd's GET /api/v1/state against a bare cpp-httplib
-# handler serving the same bytes (bench/bare_httplib.cpp), both release builds
-# with TCP_NODELAY and the same worker count.
+# handler serving the same bytes (bench/bare_httplib.cpp) on httplib's own
+# accept loop, both release builds with TCP_NODELAY (mecanumd reads requests
+# through its accept front, server/http/http_front.hpp).
 #
 #   bench/http_bench.sh [--seconds S] [--connections C] [--build DIR]
 #
