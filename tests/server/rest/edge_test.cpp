@@ -293,7 +293,7 @@ TEST(HttpEdge, ExpectContinueIsAnsweredOnceAndTooLargeIsRefusedBeforeTheBody) {
   {
     RawConn c(server.port());
     const std::string body = R"({"vx":0.05})";
-    ASSERT_TRUE(c.Send("POST /api/v1/kinematics/inverse HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nExpect: 100-continue\r\n"
+    ASSERT_TRUE(c.Send("POST /api/v1/kinematics/inverse HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\nExpect: 100-continue\r\n"
                        "Content-Length: " + std::to_string(body.size()) + "\r\n\r\n"));
     const auto cont = c.Read(2s);
     EXPECT_EQ(cont.status, 100) << cont.head;
@@ -304,7 +304,7 @@ TEST(HttpEdge, ExpectContinueIsAnsweredOnceAndTooLargeIsRefusedBeforeTheBody) {
   }
   {
     RawConn c(server.port());
-    ASSERT_TRUE(c.Send("POST /api/v1/cmd/twist HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nExpect: 100-continue\r\n"
+    ASSERT_TRUE(c.Send("POST /api/v1/cmd/twist HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\nExpect: 100-continue\r\n"
                        "Content-Length: 1000000\r\n\r\n"));
     ExpectJsonError(c.Read(2s), 413, "payload_too_large");
   }
@@ -313,7 +313,7 @@ TEST(HttpEdge, ExpectContinueIsAnsweredOnceAndTooLargeIsRefusedBeforeTheBody) {
 TEST(HttpEdge, OversizedHeaderLineIs431) {
   MecanumdProcess& server = SharedServer();
   RawConn c(server.port());
-  ASSERT_TRUE(c.Send("GET /api/v1/state HTTP/1.1\r\nHost: x\r\nCookie: " + std::string(9000, 'c')));  // no end of line ever
+  ASSERT_TRUE(c.Send("GET /api/v1/state HTTP/1.1\r\nHost: 127.0.0.1\r\nCookie: " + std::string(9000, 'c')));  // no end of line ever
   const auto r = c.Read(3s);
   ExpectJsonError(r, 431, "header_too_large");
   EXPECT_NE(r.json_body["error"]["message"].get<std::string>().find("Cookie"), std::string::npos) << r.body;
@@ -323,7 +323,7 @@ TEST(HttpEdge, OversizedHeaderLineIs431) {
 TEST(HttpEdge, OversizedHeaderBlockIs431) {
   MecanumdProcess& server = SharedServer();
   RawConn c(server.port());
-  std::string head = "GET /api/v1/state HTTP/1.1\r\nHost: x\r\n";
+  std::string head = "GET /api/v1/state HTTP/1.1\r\nHost: 127.0.0.1\r\n";
   for (int i = 0; i < 300; ++i) head += "X-Header-" + std::to_string(i) + ": " + std::string(60, 'v') + "\r\n";  // ~22 KiB
   head += "\r\n";
   (void)c.Send(head);  // the server may refuse and close before it has all of it
@@ -334,7 +334,7 @@ TEST(HttpEdge, OversizedHeaderBlockIs431) {
 TEST(HttpEdge, OverlongRequestLineIs414) {
   MecanumdProcess& server = SharedServer();
   RawConn c(server.port());
-  (void)c.Send("GET /" + std::string(20000, 'a') + " HTTP/1.1\r\nHost: x\r\n\r\n");
+  (void)c.Send("GET /" + std::string(20000, 'a') + " HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n");
   ExpectJsonError(c.Read(3s), 414, "uri_too_long");
   ExpectStillServes(server);
 }
@@ -342,7 +342,7 @@ TEST(HttpEdge, OverlongRequestLineIs414) {
 TEST(HttpEdge, InvalidContentLengthIs400) {
   MecanumdProcess& server = SharedServer();
   RawConn c(server.port());
-  ASSERT_TRUE(c.Send("POST /api/v1/cmd/twist HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: 12abc\r\n\r\n{}"));
+  ASSERT_TRUE(c.Send("POST /api/v1/cmd/twist HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\nContent-Length: 12abc\r\n\r\n{}"));
   const auto r = c.Read(3s);
   ExpectJsonError(r, 400, "bad_request");
   EXPECT_NE(r.json_body["error"]["message"].get<std::string>().find("Content-Length"), std::string::npos) << r.body;
@@ -352,7 +352,7 @@ TEST(HttpEdge, HeadThatNeverCompletesIs408AndAnIdleConnectionCloses) {
   MecanumdProcess& server = SharedServer();
   RawConn partial(server.port());
   RawConn idle(server.port());
-  ASSERT_TRUE(partial.Send("GET /api/v1/state HTTP/1.1\r\nHost: x\r\n"));
+  ASSERT_TRUE(partial.Send("GET /api/v1/state HTTP/1.1\r\nHost: 127.0.0.1\r\n"));
   const auto start = Clock::now();
   const auto r = partial.Read(15s);  // the deadline is 5 s; generous bound
   std::printf("[ measured ] incomplete head answered 408 after %.0f ms (deadline 5 s)\n", MsSince(start));
@@ -368,11 +368,11 @@ TEST(HttpEdge, PipelinedRequestsAreAnsweredInOrderOnOneConnection) {
   MecanumdProcess& server = SharedServer();
   RawConn c(server.port());
   const std::string twist = R"({"vx":0.1})";
-  ASSERT_TRUE(c.Send("GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n"
-                     "POST /api/v1/kinematics/inverse HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: " +
+  ASSERT_TRUE(c.Send("GET /healthz HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n"
+                     "POST /api/v1/kinematics/inverse HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\nContent-Length: " +
                      std::to_string(twist.size()) + "\r\n\r\n" + twist +
-                     "GET /api/v1/nothing-here HTTP/1.1\r\nHost: x\r\n\r\n"
-                     "GET /api/v1/info HTTP/1.1\r\nHost: x\r\n\r\n"));
+                     "GET /api/v1/nothing-here HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n"
+                     "GET /api/v1/info HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n"));
   const auto a = c.Read(3s);
   const auto b = c.Read(3s);
   const auto d = c.Read(3s);
@@ -386,7 +386,7 @@ TEST(HttpEdge, PipelinedRequestsAreAnsweredInOrderOnOneConnection) {
   EXPECT_TRUE(e.json_body.contains("version")) << e.body;
   // Still open (keep-alive), and served again later.
   std::this_thread::sleep_for(200ms);
-  ASSERT_TRUE(c.Send("GET /healthz HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n"));
+  ASSERT_TRUE(c.Send("GET /healthz HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n"));
   const auto f = c.Read(3s);
   EXPECT_EQ(f.status, 200);
   EXPECT_NE(f.head.find("Connection: close"), std::string::npos) << f.head;
