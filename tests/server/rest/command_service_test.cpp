@@ -40,7 +40,7 @@ TEST(CommandService, FullQueueIs503QueueFullAndPatchChangesNothing) {
   EXPECT_EQ(std::get<ApiError>(stop).status, 503);
 
   // A live-limits patch that cannot be handed to the loop is refused whole.
-  auto patch = store.Patch(json{{"limits", {{"watchdog_s", 2.0}}}}, loop);
+  auto patch = store.Patch(json{{"limits", {{"watchdog_s", 0.3}}}}, loop);
   ASSERT_TRUE(std::holds_alternative<ApiError>(patch));
   EXPECT_EQ(std::get<ApiError>(patch).code, "queue_full");
   EXPECT_EQ(store.config().limits.watchdog_s, config.limits.watchdog_s);

@@ -32,13 +32,13 @@ TEST_F(Endpoints, ReadyzIsReadyOnTheSimulatedDrive) {
 }
 
 TEST_F(Endpoints, InfoNamesBackendAndWebSocketUrlFromHostHeader) {
-  const auto r = Get(client_, "/api/v1/info", {{"Host", "robot.local:8080"}});
+  const auto r = Get(client_, "/api/v1/info", {{"Host", "localhost:8080"}});
   ASSERT_EQ(r.status, 200);
   EXPECT_EQ(r.body["name"], "mecanumd");
   EXPECT_EQ(r.body["api"], "v1");
   EXPECT_EQ(r.body["backend"], "sim");
   EXPECT_FALSE(r.body["version"].get<std::string>().empty());
-  EXPECT_EQ(r.body["websocket_url"], "ws://robot.local:" + std::to_string(SharedServer().ws_port()) + "/api/v1/ws");
+  EXPECT_EQ(r.body["websocket_url"], "ws://localhost:" + std::to_string(SharedServer().ws_port()) + "/api/v1/ws");
 }
 
 TEST_F(Endpoints, StateHasTheTelemetrySchema) {
@@ -145,12 +145,12 @@ TEST_F(Endpoints, ConfigGetReturnsTheEffectiveConfigWithBoundPorts) {
 
 TEST_F(Endpoints, ConfigPatchChangesLiveLimitsAndKinematicsFollow) {
   json wheels = json::array();
-  for (int i = 0; i < 4; ++i) wheels.push_back({{"max_wheel_speed_rad_s", 20.0}, {"max_accel_rad_s2", 80.0}});
-  const auto r = SendJson(client_, "PATCH", "/api/v1/config", {{"limits", {{"watchdog_s", 0.8}}}, {"wheels", wheels}});
+  for (int i = 0; i < 4; ++i) wheels.push_back({{"max_wheel_speed_rad_s", 20.0}, {"max_accel_rad_s2", 50.0}});
+  const auto r = SendJson(client_, "PATCH", "/api/v1/config", {{"limits", {{"watchdog_s", 0.4}}}, {"wheels", wheels}});
   ASSERT_EQ(r.status, 200) << r.raw;
-  EXPECT_EQ(r.body["limits"]["watchdog_s"], 0.8);
+  EXPECT_EQ(r.body["limits"]["watchdog_s"], 0.4);
   EXPECT_EQ(r.body["wheels"][2]["max_wheel_speed_rad_s"], 20.0);
-  EXPECT_EQ(Get(client_, "/api/v1/config").body["wheels"][2]["max_accel_rad_s2"], 80.0);
+  EXPECT_EQ(Get(client_, "/api/v1/config").body["wheels"][2]["max_accel_rad_s2"], 50.0);
   EXPECT_EQ(Get(client_, "/api/v1/kinematics").body["wheels"][0]["limit_rad_s"], 20.0);
   const auto s = SendJson(client_, "POST", "/api/v1/limits/max-twist", {{"vx", 1.0}});
   EXPECT_NEAR(s.body["twist"]["vx"].get<double>(), 1.0, 1e-9);  // 20 rad/s * 0.05 m

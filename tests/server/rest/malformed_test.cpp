@@ -173,9 +173,9 @@ TEST(MalformedRequest, ServerSurvivesGarbageOnTheSocket) {
   const int port = SharedServer().port();
   const std::string garbage = RawExchange(port, std::string("\x01\x02\xff\r\n\r\n", 7), 500ms);
   EXPECT_TRUE(garbage.empty() || garbage.rfind("HTTP/1.1 400", 0) == 0) << garbage;
-  (void)RawExchange(port, "POST /api/v1/cmd/twist HTTP/1.1\r\nHost: x\r\nContent-Length: 1000\r\n\r\n{\"vx\":", 200ms);
-  (void)RawExchange(port, "GET /api/v1/state HTTP/1.1\r\nHost: x\r\n", 200ms);
-  const std::string huge_uri = RawExchange(port, "GET /" + std::string(20000, 'a') + " HTTP/1.1\r\nHost: x\r\n\r\n", 1000ms);
+  (void)RawExchange(port, "POST /api/v1/cmd/twist HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Length: 1000\r\n\r\n{\"vx\":", 200ms);
+  (void)RawExchange(port, "GET /api/v1/state HTTP/1.1\r\nHost: 127.0.0.1\r\n", 200ms);
+  const std::string huge_uri = RawExchange(port, "GET /" + std::string(20000, 'a') + " HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n", 1000ms);
   EXPECT_TRUE(huge_uri.empty() || huge_uri.rfind("HTTP/1.1 4", 0) == 0) << huge_uri.substr(0, 200);
   httplib::Client client = SharedServer().Client();
   EXPECT_EQ(Get(client, "/healthz").status, 200);

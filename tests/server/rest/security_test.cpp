@@ -108,7 +108,8 @@ TEST(Security, CrossSiteSimpleRequestsAreRefusedAndChangeNothing) {
   const json after = Get(client, "/api/v1/state").body;
   EXPECT_EQ(after["mode"], "idle");
   EXPECT_FALSE(after["estop"].get<bool>());
-  EXPECT_DOUBLE_EQ(after["pose"]["x"].get<double>(), x) << "odometry was reset by a cross-site request";
+  // (The simulated wheels still coast a little after "idle", so near, not equal; a reset would put it at 0.)
+  EXPECT_NEAR(after["pose"]["x"].get<double>(), x, 0.005) << "odometry was reset by a cross-site request";
 
   // The dashboard's own origin, and curl without an Origin, still work.
   EXPECT_EQ(Send(client, "POST", "/api/v1/cmd/stop", "", "text/plain", FromOrigin(OwnOrigin(server))).status, 200);
@@ -117,8 +118,8 @@ TEST(Security, CrossSiteSimpleRequestsAreRefusedAndChangeNothing) {
                 .status,
             200);
   EXPECT_EQ(Send(client, "POST", "/api/v1/odometry/reset", "", "").status, 200);
-  const json reset = WaitForState(client, [](const json& s) { return s["pose"]["x"] == 0.0; }, 2s);
-  EXPECT_EQ(reset["pose"]["x"], 0.0);
+  const json reset = WaitForState(client, [](const json& s) { return std::abs(s["pose"]["x"].get<double>()) < 0.005; }, 2s);
+  EXPECT_LT(std::abs(reset["pose"]["x"].get<double>()), 0.005);
   // Reads from any page stay readable only by that page's same-origin rules (no CORS headers are sent).
   const JsonReply read = Get(client, "/api/v1/state", FromOrigin(kAttacker));
   EXPECT_EQ(read.status, 200);
@@ -192,7 +193,7 @@ TEST(Envelope, PatchesPastTheStartUpLimitsAreRefusedAndChangeNothing) {
       {{{"limits", {{"stop_decel_rad_s2", 1}}}}, "/limits/stop_decel_rad_s2"},
       {{{"limits", {{"watchdog_s", 60}}}}, "/limits/watchdog_s"},
       {fast_wheels, "/wheels/0/max_wheel_speed_rad_s"},
-      {{{"wheels", json::array({{}, {}, {{"max_accel_rad_s2", 61}}, {}})}}, "/wheels/2/max_accel_rad_s2"},
+      {{{"wheels", json::array({json::object(), json::object(), {{"max_accel_rad_s2", 61}}, json::object()})}}, "/wheels/2/max_accel_rad_s2"},
       // A legal change and an illegal one together: all or nothing.
       {{{"limits", {{"watchdog_s", 0.2}, {"estop_decel_rad_s2", 100}}}}, "/limits/estop_decel_rad_s2"},
   };
@@ -211,7 +212,7 @@ TEST(Envelope, TighteningAndRestoringUpToTheEnvelopeWork) {
   MecanumdProcess server;
   httplib::Client client = server.Client();
   const json tighten = {{"limits", {{"watchdog_s", 0.2}, {"estop_decel_rad_s2", 800}}},
-                        {"wheels", json::array({{{"max_wheel_speed_rad_s", 10}}, {}, {}, {}})}};
+                        {"wheels", json::array({{{"max_wheel_speed_rad_s", 10}}, json::object(), json::object(), json::object()})}};
   const JsonReply tightened = SendJson(client, "PATCH", "/api/v1/config", tighten);
   ASSERT_EQ(tightened.status, 200) << tightened.raw;
   EXPECT_EQ(tightened.body["limits"]["watchdog_s"], 0.2);
@@ -222,10 +223,10 @@ TEST(Envelope, TighteningAndRestoringUpToTheEnvelopeWork) {
   EXPECT_EQ(Get(client, "/api/v1/kinematics").body["wheels"][0]["limit_rad_s"], 10);
 
   const json restore = {{"limits", {{"watchdog_s", 0.5}, {"estop_decel_rad_s2", 400}}},
-                        {"wheels", json::array({{{"max_wheel_speed_rad_s", 30}}, {}, {}, {}})}};
+                        {"wheels", json::array({{{"max_wheel_speed_rad_s", 30}}, json::object(), json::object(), json::object()})}};
   ASSERT_EQ(SendJson(client, "PATCH", "/api/v1/config", restore).status, 200);
   EXPECT_EQ(WaitForState(client, [](const json& s) { return s["wheels"][0]["limit_rad_s"] == 30; }, 2s)["wheels"][0]["limit_rad_s"], 30);
-  const JsonReply beyond = SendJson(client, "PATCH", "/api/v1/config", {{"wheels", json::array({{{"max_wheel_speed_rad_s", 30.001}}, {}, {}, {}})}});
+  const JsonReply beyond = SendJson(client, "PATCH", "/api/v1/config", {{"wheels", json::array({{{"max_wheel_speed_rad_s", 30.001}}, json::object(), json::object(), json::object()})}});
   ExpectError(beyond, 422, "outside_envelope");
 }
 

@@ -59,7 +59,7 @@ TEST_F(StaticFiles, NothingOutsideTheRootIsServed) {
        {"/../secret.txt", "/js/../../secret.txt", "/%2e%2e/secret.txt", "/%2E%2E%2Fsecret.txt", "/leak.txt", "/etc/passwd", "/etc/hostname",
         "/..%2f..%2f..%2fetc%2fpasswd", "//etc/passwd"}) {
     // Raw requests: an HTTP client library might normalise the dots away.
-    const std::string reply = RawExchange(port, "GET " + target + " HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n", std::chrono::milliseconds(1000));
+    const std::string reply = RawExchange(port, "GET " + target + " HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n", std::chrono::milliseconds(1000));
     EXPECT_EQ(reply.rfind("HTTP/1.1 404", 0), 0u) << target << "\n" << reply;
     EXPECT_EQ(reply.find("outside the web root"), std::string::npos) << target;
     EXPECT_EQ(reply.find("root:"), std::string::npos) << target;

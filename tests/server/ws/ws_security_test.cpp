@@ -54,7 +54,7 @@ TEST(WsSecurity, ForeignOriginCannotUpgradeNorDrive) {
   EXPECT_EQ(State(http)["mode"], "idle");
 
   // The dashboard's page (the REST port's origin, by address or name) and a script without Origin drive.
-  for (const std::optional<std::string> origin :
+  for (const std::optional<std::string>& origin :
        {std::optional<std::string>("http://127.0.0.1:" + std::to_string(server.port())),
         std::optional<std::string>("http://localhost:" + std::to_string(server.port())), std::optional<std::string>()}) {
     WsTestClient c;
