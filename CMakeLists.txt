@@ -9,6 +9,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(MECANUMD_WERROR "Treat warnings as errors" OFF)
 option(MECANUMD_BUILD_TESTS "Build the tests" ON)
 option(MECANUMD_BUILD_BENCH "Build the benchmarks" ON)
+option(MECANUMD_BUILD_FUZZ "Build the libFuzzer targets (clang; the fuzz preset)" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 if(MECANUMD_WERROR)
@@ -34,6 +35,10 @@ if(MECANUMD_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+endif()
+
+if(MECANUMD_BUILD_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 
 if(MECANUMD_BUILD_BENCH)

@@ -1,10 +1,11 @@
 # The two commands of the README, and a few for developers.
 #   make run    build and start the controller on the simulated drive
-#   make test   build and run every test (dev build, then the TSan run of the loop tests)
+#   make test   build and run every test (dev build, the TSan run of the loop tests, then
+#               each fuzz target for 30 s; FUZZ_SECONDS=3600 make test-fuzz for the long run)
 CONFIG ?= config/paper_mecanum.json
 JOBS ?= $(shell nproc)
 
-.PHONY: deps run test test-dev test-tsan test-asan build release bench clean
+.PHONY: deps run test test-dev test-tsan test-asan test-fuzz build release bench clean
 
 deps:
 	@scripts/install-deps.sh
@@ -20,7 +21,7 @@ release: deps
 run: build
 	./build/dev/server/mecanumd --config $(CONFIG)
 
-test: test-dev test-tsan
+test: test-dev test-tsan test-fuzz
 
 test-dev: build
 	ctest --preset dev -j $(JOBS)
@@ -34,6 +35,10 @@ test-asan: deps
 	cmake --preset asan >/dev/null
 	cmake --build --preset asan -j $(JOBS)
 	ctest --preset asan -j $(JOBS)
+
+# libFuzzer targets (tests/fuzz), FUZZ_SECONDS each (default 30); see docs/reliability.md.
+test-fuzz: deps
+	JOBS=$(JOBS) scripts/fuzz.sh
 
 bench: release
 	@echo "benchmarks built in build/release/bench; see bench/README.md"

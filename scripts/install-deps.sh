@@ -10,6 +10,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev libboost-dev
   libssl-dev zlib1g-dev libbrotli-dev
   curl rt-tests wrk procps
+  clang libclang-rt-dev llvm
 )
 
 missing=()
