@@ -155,7 +155,8 @@ Outcome Protocol::HandleText(std::string_view text, SourceId source, bool within
       if (has_id) out.reply = Ack(id).dump();
     } else if (type == "twist" || type == "wheels") {
       const json body = Body(msg);
-      const MotionReply& reply =
+      // A copy: Unwrap returns into the temporary Result, which dies with this statement.
+      const MotionReply reply =
           Unwrap(type == "twist" ? commands_.Twist(body, source) : commands_.Wheels(body, source));
       out.motion_accepted = true;
       if (has_id) {

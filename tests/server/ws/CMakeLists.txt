@@ -30,3 +30,9 @@ if(TARGET mecanumd)
   add_dependencies(ws_security_test mecanumd)
   gtest_discover_tests(ws_security_test PROPERTIES LABELS ws TIMEOUT 120)
 endif()
+
+# The message handler without a transport (runs in the ASan preset too).
+add_executable(ws_protocol_test ws_protocol_test.cpp)
+target_compile_definitions(ws_protocol_test PRIVATE MECANUMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(ws_protocol_test PRIVATE mecanumd_ws GTest::gtest_main)
+gtest_discover_tests(ws_protocol_test PROPERTIES LABELS ws)
