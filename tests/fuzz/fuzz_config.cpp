@@ -21,7 +21,9 @@ using nlohmann::json;
 void CheckConfigError(const ConfigError& e, const std::string& source, const char* where) {
   FUZZ_CHECK(!e.path().empty() && e.path().front() == '/', std::string(where) + ": path \"" + e.path() + "\" (" + e.what() + ")");
   FUZZ_CHECK(!e.rule().empty(), std::string(where) + ": empty rule at " + e.path());
-  FUZZ_CHECK(std::string(e.what()).rfind(source + ": " + e.path() + ": ", 0) == 0, std::string(where) + ": what() is " + e.what());
+  // what() is a C string: a field name holding \u0000 ends it early, nothing worse.
+  const std::string expected = source + ": " + e.path() + ": " + e.rule();
+  FUZZ_CHECK(std::string(e.what()) == std::string(expected.c_str()), std::string(where) + ": what() is " + e.what());
 }
 
 // The config as the file would hold it again: ConfigToJson masks the token.

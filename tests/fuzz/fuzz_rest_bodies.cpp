@@ -83,7 +83,7 @@ void HandleRecord(Rig& rig, std::string_view record) {
   const char* where = kEndpoints[static_cast<std::size_t>(endpoint)];
   const std::string_view text = record.substr(1);
 
-  const json config_before = rig.store.ConfigJson();
+  const mecanumd::RobotConfig config_before = rig.store.config();
   const bool latched_before = rig.loop.estop_latched();
 
   // The router parses every body the same way before the handler runs.
@@ -94,7 +94,7 @@ void HandleRecord(Rig& rig, std::string_view record) {
     CheckError(e.error(), where);
     FUZZ_CHECK(e.error().status == 400, std::string(where) + ": parse error status");
     FUZZ_CHECK(e.error().code == "invalid_json" || e.error().code == "not_finite", std::string(where) + ": parse error code " + e.error().code);
-    FUZZ_CHECK(rig.store.ConfigJson() == config_before, "a refused body changed the config");
+    FUZZ_CHECK(rig.store.config() == config_before, "a refused body changed the config");
     return;
   }
   // Refused bodies are quoted in messages; quoting must cope with anything parsed.
@@ -191,7 +191,7 @@ void HandleRecord(Rig& rig, std::string_view record) {
     }
   }
   if (refused || endpoint != Endpoint::kConfigPatch) {
-    FUZZ_CHECK(rig.store.ConfigJson() == config_before, std::string(where) + ": the config changed");
+    FUZZ_CHECK(rig.store.config() == config_before, std::string(where) + ": the config changed");
   }
   if (refused) FUZZ_CHECK(rig.loop.estop_latched() == latched_before, std::string(where) + ": a refused request moved the e-stop latch");
   rig.Step();
@@ -200,7 +200,7 @@ void HandleRecord(Rig& rig, std::string_view record) {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  Rig rig;
+  Rig& rig = Rig::Shared();
   for (std::string_view record : mecanumd::fuzz::SplitRecords(data, size)) HandleRecord(rig, record);
   return 0;
 }

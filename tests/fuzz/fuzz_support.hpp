@@ -16,6 +16,7 @@
 #include <memory>
 #include <string>
 #include <string_view>
+#include <variant>
 #include <vector>
 
 namespace mecanumd::fuzz {
@@ -56,17 +57,56 @@ inline const RobotConfig& PaperConfig() {
   return config;
 }
 
-/// A fresh control loop on the simulated drive, in stepping mode (no threads),
-/// with the ConfigStore and CommandService the server builds around it. A
-/// fresh rig per input keeps every crash reproducible from its input alone.
+/// A control loop on the simulated drive, in stepping mode (no threads), with
+/// the ConfigStore and CommandService the server builds around it.
+///
+/// Building a ControlLoop costs more than most inputs (it zeroes its latency
+/// histogram and event ring), so one rig serves every input of a run and
+/// Reset() brings it back through the API before each: e-stop cleared, stop,
+/// the preset's live limits, odometry at the origin. What may remain is wheel
+/// motion still ramping down and the loop's clock; a crash file replayed on
+/// its own (a fresh process) starts from a fresh rig.
 struct Rig {
   explicit Rig(const RobotConfig& config = PaperConfig())
-      : loop(config, MakeDrive(config)), store(config), commands(loop, store) {
+      : loop(config, MakeDrive(config)),
+        store(config),
+        commands(loop, store),
+        initial_live(store.live_limits()),
+        initial_limits(ConfigJsonLiveLimits(store.ConfigJson())) {
     loop.Start();
   }
   ~Rig() { (void)loop.Shutdown(); }
   Rig(const Rig&) = delete;
   Rig& operator=(const Rig&) = delete;
+
+  /// The rig shared by every input of this process, reset.
+  static Rig& Shared() {
+    static Rig* rig = new Rig();  // never destroyed: no exit-time order issues
+    rig->Reset();
+    return *rig;
+  }
+
+  void Reset() {
+    (void)commands.EStopClear(0);
+    (void)commands.Stop(0);
+    (void)commands.OdometryReset(nullptr, 0);
+    const LiveLimits now = store.live_limits();
+    if (now.max_wheel_speed_rad_s != initial_live.max_wheel_speed_rad_s || now.max_accel_rad_s2 != initial_live.max_accel_rad_s2 ||
+        !(now.motion == initial_live.motion)) {
+      auto restored = store.Patch(initial_limits, loop);
+      FUZZ_CHECK(std::holds_alternative<nlohmann::json>(restored), "restoring the preset's limits was refused");
+    }
+    Step();
+  }
+
+  /// The live part of a config JSON ({"limits","wheels":[{speed, accel}]}), a patch that restores it.
+  static nlohmann::json ConfigJsonLiveLimits(const nlohmann::json& config) {
+    nlohmann::json wheels = nlohmann::json::array();
+    for (const auto& w : config.at("wheels")) {
+      wheels.push_back({{"max_wheel_speed_rad_s", w.at("max_wheel_speed_rad_s")}, {"max_accel_rad_s2", w.at("max_accel_rad_s2")}});
+    }
+    return {{"limits", config.at("limits")}, {"wheels", wheels}};
+  }
 
   /// One cycle at the nominal period, then the telemetry invariants.
   void Step() {
@@ -98,6 +138,8 @@ struct Rig {
   ControlLoop loop;
   server::ConfigStore store;
   server::CommandService commands;
+  const LiveLimits initial_live;
+  const nlohmann::json initial_limits;  ///< the patch that restores initial_live
 };
 
 /// An error reply as the API promises it: a 4xx/5xx status, a code and a message.

@@ -90,7 +90,7 @@ void HandleRecord(Rig& rig, const ws::Protocol& protocol, std::string_view recor
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  Rig rig;
+  Rig& rig = Rig::Shared();
   const ws::Protocol protocol(rig.commands, std::min(ws::kMaxSubscribeRate_hz, rig.loop.rate_hz()));
   for (std::string_view record : mecanumd::fuzz::SplitRecords(data, size)) HandleRecord(rig, protocol, record);
   return 0;
