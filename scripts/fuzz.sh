@@ -49,9 +49,13 @@ for target in "${TARGETS[@]}"; do
 
   echo "fuzz: $target for ${SECONDS_PER_TARGET} s (log $log)" >&2
   rc=0
-  "$BUILD/tests/fuzz/$target" "$corpus" "${dict[@]}" \
+  # CPU seconds (user + system) as well as wall time: on a shared machine
+  # exec/s per wall-clock second understates the target.
+  TIMEFORMAT='%U %S'
+  { time "$BUILD/tests/fuzz/$target" "$corpus" "${dict[@]}" \
     -max_total_time="$SECONDS_PER_TARGET" -timeout="$TIMEOUT_S" -rss_limit_mb="$RSS_MB" \
-    -detect_leaks=1 -print_final_stats=1 -artifact_prefix="$artifacts/" >"$log" 2>&1 || rc=$?
+    -detect_leaks=1 -print_final_stats=1 -artifact_prefix="$artifacts/" >"$log" 2>&1 || rc=$?; } 2>"$log.cpu"
+  cpu=$(awk '{printf "%.0f", $1 + $2}' "$log.cpu")
 
   found=$(( $(find "$artifacts" -type f | wc -l) - before ))
   execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -n 1)
@@ -68,10 +72,10 @@ for target in "${TARGETS[@]}"; do
     failed=1
     grep -E 'ERROR: (AddressSanitizer|LeakSanitizer|libFuzzer)|runtime error|FUZZ_CHECK|Test unit written' "$log" | head -n 8 >&2 || true
   fi
-  rows+=("$(printf '%-18s %10s %8s %6s %6s %6s %7s  %s' "$target" "${execs:-?}" "${rate:-?}" "${cov:-?}" "${ft:-?}" "$files" "${rss:-?}" "$verdict")")
+  rows+=("$(printf '%-18s %10s %8s %6s %6s %6s %7s %6s  %s' "$target" "${execs:-?}" "${rate:-?}" "${cov:-?}" "${ft:-?}" "$files" "${rss:-?}" "${cpu:-?}" "$verdict")")
 done
 
-printf '\n%-18s %10s %8s %6s %6s %6s %7s  %s\n' target executions exec/s cov ft corpus rss_mb result
+printf '\n%-18s %10s %8s %6s %6s %6s %7s %6s  %s\n' target executions exec/s cov ft corpus rss_mb cpu_s result
 printf '%s\n' "${rows[@]}"
 printf '(%s s per target, -timeout=%s s, -rss_limit_mb=%s, leak detection on)\n' "$SECONDS_PER_TARGET" "$TIMEOUT_S" "$RSS_MB"
 exit "$failed"

@@ -146,7 +146,8 @@ struct Rig {
 inline void CheckError(const server::ApiError& e, std::string_view where) {
   FUZZ_CHECK(e.status >= 400 && e.status <= 599, std::string(where) + ": status " + std::to_string(e.status));
   FUZZ_CHECK(!e.code.empty() && !e.message.empty(), std::string(where) + ": empty code or message");
-  if (e.field) FUZZ_CHECK(!e.field->empty(), std::string(where) + ": empty field name (" + e.code + ")");
+  // An unknown field is named as sent, and "" is a valid JSON key.
+  if (e.field && e.code != "unknown_field") FUZZ_CHECK(!e.field->empty(), std::string(where) + ": empty field name (" + e.code + ")");
 }
 
 }  // namespace mecanumd::fuzz
