@@ -16,6 +16,16 @@ add_library(mecanumd_config STATIC
 )
 target_link_libraries(mecanumd_config PUBLIC mecanumd_kinematics nlohmann_json::nlohmann_json)
 
+# Planned motion (goto, path): path construction and the time-optimal speed
+# profile. Pure maths like the kinematics; the loop only samples its output.
+add_library(mecanumd_motion STATIC
+  motion/path.cpp
+  motion/speed_profile.cpp
+  motion/trajectory.cpp
+  motion/planner.cpp
+)
+target_link_libraries(mecanumd_motion PUBLIC mecanumd_kinematics)
+
 # The control loop and drives are added by core/loop and core/drive.
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/loop/CMakeLists.txt)
   add_subdirectory(loop)
