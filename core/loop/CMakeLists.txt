@@ -6,12 +6,15 @@ add_library(mecanumd_loop STATIC
   accel_limit.cpp
   latency_stats.cpp
   controller.cpp
+  plan_tracker.cpp
+  trajectory_pool.cpp
+  plan_submit.cpp
   realtime.cpp
   control_loop.cpp
   ../drive/sim_drive.cpp
   ../drive/drive_factory.cpp
 )
-target_link_libraries(mecanumd_loop PUBLIC mecanumd_kinematics mecanumd_config Threads::Threads)
+target_link_libraries(mecanumd_loop PUBLIC mecanumd_kinematics mecanumd_config mecanumd_motion Threads::Threads)
 
 # Optional helper for the server: a thread that drains the loop's events and
 # logs them with spdlog, rate-limiting overrun messages.

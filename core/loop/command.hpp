@@ -10,6 +10,10 @@
 
 namespace mecanumd {
 
+namespace motion {
+class Trajectory;
+}
+
 enum class CommandKind : std::uint8_t {
   kTwist,          ///< hold a chassis twist (body or world frame) until the watchdog
   kWheels,         ///< hold direct wheel speeds (uniformly scaled to the limits)
@@ -20,7 +24,11 @@ enum class CommandKind : std::uint8_t {
   kOdometryReset,  ///< set the pose estimate to `pose`
   kSetLimits,      ///< apply new live limits at this cycle boundary
   kCommanderLost,  ///< the commanding client disconnected: stop at once (if it still commands)
+  kPlan,           ///< track `trajectory` (planned motion: goto, path) from this cycle on
 };
+
+/// What a planned motion was asked as (reported back in the state).
+enum class PlanKind : std::uint8_t { kGoto, kPath };
 
 enum class Frame : std::uint8_t { kBody, kWorld };
 
@@ -51,6 +59,14 @@ struct Command {
   Pose2d pose;        ///< kOdometryReset
   LiveLimits limits;  ///< kSetLimits
   SourceId source{0};
+  /// kPlan: the finished trajectory, in storage owned by the ControlLoop's
+  /// TrajectoryPool; immutable while the loop may read it (the server reuses
+  /// a slot only after the telemetry shows the loop has let go of it).
+  const motion::Trajectory* trajectory{nullptr};
+  std::uint64_t plan_id{0};  ///< kPlan: > 0, increasing
+  PlanKind plan_kind{PlanKind::kGoto};
+  /// kTwist, kWheels: replace a running plan (otherwise refused while one runs).
+  bool preempt{false};
 };
 
 }  // namespace mecanumd

@@ -46,7 +46,8 @@ struct ControlLoop::Impl {
       : kinematics(config.wheels),
         drive(std::move(drive_in)),
         settings(config.loop),
-        controller(kinematics, *drive, LiveLimitsFromConfig(config), events) {
+        controller(kinematics, *drive, LiveLimitsFromConfig(config), events),
+        trajectories(kTrajectorySlots, motion::kDefaultTrajectoryCapacity) {
     Telemetry initial;
     controller.FillTelemetry(0.0, initial);
     initial.loop.rate_hz = settings.rate_hz;
@@ -63,6 +64,7 @@ struct ControlLoop::Impl {
   SeqLock<Telemetry> telemetry;
   EventRing events;
   Controller controller;
+  TrajectoryPool trajectories;
 
   // Loop thread only.
   LatencyStats latency;
@@ -224,6 +226,8 @@ std::optional<LoopEvent> ControlLoop::TryPopEvent() { return impl_->events.TryPo
 std::uint64_t ControlLoop::dropped_events() const { return impl_->events.dropped(); }
 
 const ChassisKinematics& ControlLoop::kinematics() const { return impl_->kinematics; }
+
+TrajectoryPool& ControlLoop::trajectories() { return impl_->trajectories; }
 
 std::string_view ControlLoop::backend_kind() const { return impl_->drive->kind(); }
 

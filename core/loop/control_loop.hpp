@@ -14,6 +14,7 @@
 #include "core/kinematics/kinematics.hpp"
 #include "core/loop/command.hpp"
 #include "core/loop/telemetry.hpp"
+#include "core/loop/trajectory_pool.hpp"
 
 #include <chrono>
 #include <cstddef>
@@ -85,6 +86,10 @@ class ControlLoop {
 
   /// Pops the oldest loop event, for the single logging consumer.
   [[nodiscard]] std::optional<LoopEvent> TryPopEvent();
+
+  /// The trajectory slots kPlan commands point into (server threads only;
+  /// allocated with the loop, so they outlive every command that names them).
+  [[nodiscard]] TrajectoryPool& trajectories();
 
   /// Immutable geometry (safe from any thread).
   [[nodiscard]] const ChassisKinematics& kinematics() const;

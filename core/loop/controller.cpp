@@ -2,6 +2,7 @@
 
 #include "core/kinematics/saturation.hpp"
 #include "core/loop/accel_limit.hpp"
+#include "core/motion/trajectory.hpp"
 
 #include <cmath>
 
@@ -32,6 +33,7 @@ Controller::Controller(const ChassisKinematics& kinematics, Drive& drive, const 
 void Controller::LatchEStop(double time_s) {
   if (estop_) return;
   estop_ = true;
+  EndPlan(PlanState::kCancelled, Reason::kEStopLatched, time_s);
   motion_.reset();
   Emit(LoopEventKind::kEStopLatched, time_s);
 }
@@ -66,6 +68,7 @@ void Controller::LatchInvalidValue(std::optional<WheelIndex> wheel, double time_
   command_rad_s_.setZero();
   if (fault_) return;
   fault_ = true;
+  EndPlan(PlanState::kAborted, Reason::kDriveFault, time_s);
   motion_.reset();
   fault_wheel_ = wheel ? static_cast<std::int8_t>(wheel->value) : std::int8_t{-1};
   fault_kind_ = DriveFault::kInvalidValue;
@@ -117,13 +120,45 @@ void Controller::AcceptMotion(const Command& command, double time_s) {
   reason_ = Reason::kNone;
 }
 
+void Controller::EndPlan(PlanState state, Reason reason, double time_s) {
+  if (!plan_.active()) return;
+  const std::uint64_t id = plan_.telemetry().id;
+  plan_.End(state, reason);
+  Emit(LoopEventKind::kPlanEnded, time_s, static_cast<std::int8_t>(reason), DriveFault::kNone, static_cast<double>(id));
+}
+
+void Controller::AcceptPlan(const Command& command, double time_s) {
+  const motion::Trajectory* trajectory = command.trajectory;
+  if (trajectory == nullptr || trajectory->size() < 2 || command.plan_id == 0) return Reject(command, time_s);
+  EndPlan(PlanState::kCancelled, Reason::kPlanPreempted, time_s);  // a new plan replaces the running one
+  Motion motion;
+  motion.kind = ActiveCommand::kPlan;
+  motion.frame = Frame::kWorld;
+  motion.source = command.source;
+  motion.received_s = time_s;
+  motion_ = motion;
+  reason_ = Reason::kNone;
+  plan_.Start(command, time_s);
+  plan_twist_W_ = WorldTwist{};
+  Emit(LoopEventKind::kPlanStarted, time_s, -1, DriveFault::kNone, static_cast<double>(command.plan_id));
+}
+
 void Controller::Handle(const Command& command, double time_s) {
   switch (command.kind) {
     case CommandKind::kTwist:
     case CommandKind::kWheels:
       if (estop_ || fault_ || shutdown_) return Reject(command, time_s);
-      return AcceptMotion(command, time_s);
+      // A plan needs no re-sending; a stream of twists must not override it by accident.
+      if (plan_.active() && !command.preempt) return Reject(command, time_s);
+      AcceptMotion(command, time_s);
+      if (motion_ && motion_->kind != ActiveCommand::kPlan) EndPlan(PlanState::kCancelled, Reason::kPlanPreempted, time_s);
+      return;
+    case CommandKind::kPlan:
+      plan_.NoteReceived(command.plan_id);
+      if (estop_ || fault_ || shutdown_) return Reject(command, time_s);
+      return AcceptPlan(command, time_s);
     case CommandKind::kStop:
+      EndPlan(PlanState::kCancelled, Reason::kStopRequested, time_s);
       if (motion_) {
         motion_.reset();
         reason_ = Reason::kStopRequested;
@@ -155,6 +190,7 @@ void Controller::Handle(const Command& command, double time_s) {
       return;
     case CommandKind::kCommanderLost:
       if (motion_ && command.source != 0 && motion_->source == command.source) {
+        EndPlan(PlanState::kCancelled, Reason::kCommanderDisconnected, time_s);
         motion_.reset();
         reason_ = Reason::kCommanderDisconnected;
         Emit(LoopEventKind::kCommanderLost, time_s, -1, DriveFault::kNone, static_cast<double>(command.source));
@@ -163,13 +199,15 @@ void Controller::Handle(const Command& command, double time_s) {
   }
 }
 
-void Controller::RequestShutdown(double /*time_s*/) {
+void Controller::RequestShutdown(double time_s) {
   shutdown_ = true;
+  EndPlan(PlanState::kCancelled, Reason::kShutdown, time_s);
   motion_.reset();
 }
 
 WheelVector Controller::MotionTarget(const Motion& motion) const {
   if (motion.kind == ActiveCommand::kWheels) return motion.wheel_speed_rad_s;
+  if (motion.kind == ActiveCommand::kPlan) return kinematics_.InverseWorld(plan_twist_W_, odometry_.pose().theta_rad);
   if (motion.frame == Frame::kWorld) {
     const WorldTwist twist_W{motion.twist[0], motion.twist[1], motion.twist[2]};
     return kinematics_.InverseWorld(twist_W, odometry_.pose().theta_rad);
@@ -179,6 +217,7 @@ WheelVector Controller::MotionTarget(const Motion& motion) const {
 
 void Controller::LatchFault(const DriveFeedback& feedback, double time_s) {
   fault_ = true;
+  EndPlan(PlanState::kAborted, Reason::kDriveFault, time_s);
   motion_.reset();
   fault_wheel_ = -1;
   fault_kind_ = DriveFault::kNone;
@@ -194,8 +233,19 @@ void Controller::LatchFault(const DriveFeedback& feedback, double time_s) {
 }
 
 void Controller::Cycle(double time_s, double dt_s, Telemetry& out) {
+  // Planned motion: the progress monitor replaces the watchdog.
+  if (motion_ && motion_->kind == ActiveCommand::kPlan) {
+    const PlanTracker::Output tracked = plan_.Update(time_s, odometry_.pose());
+    plan_twist_W_ = tracked.twist_W;
+    if (tracked.ended) {
+      motion_.reset();
+      reason_ = tracked.reason;
+      Emit(LoopEventKind::kPlanEnded, time_s, static_cast<std::int8_t>(tracked.reason), DriveFault::kNone,
+           static_cast<double>(plan_.telemetry().id));
+    }
+  }
   // Watchdog: a motion command holds for watchdog_s after it arrived.
-  if (motion_ && time_s - motion_->received_s >= limits_.motion.watchdog_s) {
+  if (motion_ && motion_->kind != ActiveCommand::kPlan && time_s - motion_->received_s >= limits_.motion.watchdog_s) {
     motion_.reset();
     reason_ = Reason::kWatchdogExpired;
     Emit(LoopEventKind::kWatchdogFired, time_s);
@@ -203,6 +253,7 @@ void Controller::Cycle(double time_s, double dt_s, Telemetry& out) {
 
   saturation_scale_ = 1.0;
   limiting_wheel_ = -1;
+  const WheelVector previous_rad_s = command_rad_s_;
   if (fault_) {
     command_rad_s_.setZero();  // a faulty drive gets zero at once, no ramp
   } else {
@@ -247,7 +298,9 @@ void Controller::Cycle(double time_s, double dt_s, Telemetry& out) {
     drive_.Write(command_rad_s_, time_s, dt_s);
   }
 
-  measured_twist_ = kinematics_.Forward(FromArray(feedback_.speed_rad_s, wheel_count_)).twist;
+  const WheelVector measured_rad_s = FromArray(feedback_.speed_rad_s, wheel_count_);
+  plan_.RecordWheels(command_rad_s_, previous_rad_s, measured_rad_s, limits_, dt_s);
+  measured_twist_ = kinematics_.Forward(measured_rad_s).twist;
   odometry_.Update(measured_twist_, dt_s);
   FillTelemetry(time_s, out);
 }
@@ -277,7 +330,9 @@ void Controller::FillTelemetry(double time_s, Telemetry& out) const {
   if (motion_) {
     out.command_kind = motion_->kind;
     out.command_frame = motion_->frame;
-    out.command_twist = motion_->twist;
+    out.command_twist = motion_->kind == ActiveCommand::kPlan
+                            ? std::array<double, 3>{plan_twist_W_.wz_rad_s, plan_twist_W_.vx_m_s, plan_twist_W_.vy_m_s}
+                            : motion_->twist;
     out.command_age_s = time_s - motion_->received_s;
     out.commander = motion_->source;
   } else {
@@ -310,6 +365,8 @@ void Controller::FillTelemetry(double time_s, Telemetry& out) const {
   out.rejected_commands = rejected_commands_;
   out.fault_wheel = fault_ ? fault_wheel_ : std::int8_t{-1};
   out.fault = fault_ ? fault_kind_ : DriveFault::kNone;
+  out.plan_received_id = plan_.received_id();
+  out.plan = plan_.telemetry();
 }
 
 }  // namespace mecanumd

@@ -11,6 +11,7 @@
 #include "core/kinematics/kinematics.hpp"
 #include "core/kinematics/odometry.hpp"
 #include "core/loop/command.hpp"
+#include "core/loop/plan_tracker.hpp"
 #include "core/loop/spsc_ring.hpp"
 #include "core/loop/telemetry.hpp"
 
@@ -85,6 +86,9 @@ class Controller {
   void Emit(LoopEventKind kind, double time_s, std::int8_t wheel = -1, DriveFault fault = DriveFault::kNone,
             double value = 0.0);
   [[nodiscard]] WheelVector MotionTarget(const Motion& motion) const;
+  void AcceptPlan(const Command& command, double time_s);
+  /// Ends a running plan (stop, e-stop, fault, replaced, ...) and reports it.
+  void EndPlan(PlanState state, Reason reason, double time_s);
 
   const ChassisKinematics& kinematics_;
   Drive& drive_;
@@ -94,6 +98,8 @@ class Controller {
   Odometry odometry_;
 
   std::optional<Motion> motion_;
+  PlanTracker plan_;
+  WorldTwist plan_twist_W_;  // this cycle's tracking output (motion kind kPlan)
   Reason reason_{Reason::kNone};  // why we are idle/stopping (motion, e-stop and fault override it)
   bool estop_{false};
   bool fault_{false};

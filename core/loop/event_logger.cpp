@@ -65,6 +65,15 @@ void EventLogger::Drain(std::chrono::steady_clock::time_point now) {
         logger_->warn("loop t={:.3f}s: commanding client {} disconnected; stopping", e.time_s,
                       static_cast<unsigned long long>(e.value));
         break;
+      case LoopEventKind::kPlanStarted:
+        logger_->info("loop t={:.3f}s: plan {} started", e.time_s, static_cast<unsigned long long>(e.value));
+        break;
+      case LoopEventKind::kPlanEnded: {
+        const std::string_view reason = ReasonName(static_cast<Reason>(e.wheel));
+        logger_->info("loop t={:.3f}s: plan {} ended ({})", e.time_s, static_cast<unsigned long long>(e.value),
+                      reason.empty() ? std::string_view("replaced") : reason);
+        break;
+      }
     }
   }
   FlushOverruns(now, false);

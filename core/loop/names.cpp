@@ -23,9 +23,27 @@ std::string_view ReasonName(Reason r) {
     case Reason::kDriveFault: return "drive_fault";
     case Reason::kCommanderDisconnected: return "commander_disconnected";
     case Reason::kShutdown: return "shutdown";
+    case Reason::kPlanCompleted: return "plan_completed";
+    case Reason::kPlanTrackingError: return "plan_tracking_error";
+    case Reason::kPlanNoProgress: return "plan_no_progress";
+    case Reason::kPlanPreempted: return "plan_preempted";
   }
   return "";
 }
+
+std::string_view PlanStateName(PlanState s) {
+  switch (s) {
+    case PlanState::kNone: return "none";
+    case PlanState::kRunning: return "running";
+    case PlanState::kSettling: return "settling";
+    case PlanState::kCompleted: return "completed";
+    case PlanState::kCancelled: return "cancelled";
+    case PlanState::kAborted: return "aborted";
+  }
+  return "none";
+}
+
+std::string_view PlanKindName(PlanKind k) { return k == PlanKind::kPath ? "path" : "goto"; }
 
 std::string_view DriveFaultName(DriveFault f) {
   switch (f) {
@@ -50,6 +68,8 @@ std::string_view LoopEventName(LoopEventKind k) {
     case LoopEventKind::kFaultCleared: return "fault_cleared";
     case LoopEventKind::kCommandRejected: return "command_rejected";
     case LoopEventKind::kCommanderLost: return "commander_lost";
+    case LoopEventKind::kPlanStarted: return "plan_started";
+    case LoopEventKind::kPlanEnded: return "plan_ended";
   }
   return "";
 }

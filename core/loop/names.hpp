@@ -11,6 +11,8 @@ namespace mecanumd {
 
 [[nodiscard]] std::string_view ModeName(Mode mode);
 [[nodiscard]] std::string_view ReasonName(Reason reason);         ///< "" for kNone (null in JSON)
+[[nodiscard]] std::string_view PlanStateName(PlanState state);
+[[nodiscard]] std::string_view PlanKindName(PlanKind kind);
 [[nodiscard]] std::string_view DriveFaultName(DriveFault fault);  ///< "" for kNone (null in JSON)
 [[nodiscard]] std::string_view LoopEventName(LoopEventKind kind);
 

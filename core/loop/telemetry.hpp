@@ -25,10 +25,41 @@ enum class Reason : std::uint8_t {
   kDriveFault,            ///< a drive fault (see the wheel's fault)
   kCommanderDisconnected, ///< the commanding WebSocket client went away
   kShutdown,              ///< the process is stopping
+  kPlanCompleted,         ///< a planned motion reached its goal
+  kPlanTrackingError,     ///< a planned motion left its tracking-error bound
+  kPlanNoProgress,        ///< a planned motion did not settle on its goal in time
+  kPlanPreempted,         ///< a planned motion was replaced by a twist/wheels command with preempt
 };
 
 /// What the active command is, as the state reports it.
-enum class ActiveCommand : std::uint8_t { kNone, kTwist, kWheels };
+enum class ActiveCommand : std::uint8_t { kNone, kTwist, kWheels, kPlan };
+
+/// Where a planned motion is: running (following the reference), settling
+/// (reference at its end, waiting for the pose to arrive), or how it ended.
+enum class PlanState : std::uint8_t { kNone, kRunning, kSettling, kCompleted, kCancelled, kAborted };
+
+/// The running plan, or the last one and how it ended.
+struct PlanTelemetry {
+  std::uint64_t id{0};        ///< 0: no plan since start
+  PlanKind kind{PlanKind::kGoto};
+  PlanState state{PlanState::kNone};
+  Reason end_reason{Reason::kNone};  ///< why it ended (kCompleted: kPlanCompleted)
+  double elapsed_s{0.0};
+  double duration_s{0.0};    ///< planned
+  double remaining_s{0.0};   ///< planned time left (0 while settling)
+  double progress{0.0};      ///< of the reference along the path, 0..1
+  Pose2d reference;          ///< reference pose this cycle
+  double error_xy_m{0.0};    ///< |reference - odometry| in x-y
+  double error_theta_rad{0.0};
+  double max_error_xy_m{0.0};      ///< since the plan started
+  double max_error_theta_rad{0.0};
+  /// Largest |u_i| / limit_i and |du_i/dt| / accel_limit_i of the commands
+  /// sent to the drive, and of |measured u_i| / limit_i, over every cycle of
+  /// the plan (so a client can check the limits without seeing every cycle).
+  double peak_command_speed_ratio{0.0};
+  double peak_command_accel_ratio{0.0};
+  double peak_measured_speed_ratio{0.0};
+};
 
 /// Number of buckets of the wake-up latency histogram; bucket b counts
 /// latencies in [kLatencyBucketUpperUs[b-1], kLatencyBucketUpperUs[b]).
@@ -93,6 +124,11 @@ struct Telemetry {
   /// the drive reported a fault status without naming a wheel) and its fault.
   std::int8_t fault_wheel{-1};
   DriveFault fault{DriveFault::kNone};
+
+  /// plan_id of the last kPlan command the loop handled (taken or refused):
+  /// with `plan`, tells the server when a trajectory slot is free again.
+  std::uint64_t plan_received_id{0};
+  PlanTelemetry plan;
 };
 
 /// Events the loop reports; logged by a non-real-time thread.
@@ -105,6 +141,8 @@ enum class LoopEventKind : std::uint8_t {
   kFaultCleared,
   kCommandRejected,
   kCommanderLost,
+  kPlanStarted,    ///< value: plan id
+  kPlanEnded,      ///< value: plan id; wheel: the Reason (as a number)
 };
 
 struct LoopEvent {

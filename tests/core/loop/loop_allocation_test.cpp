@@ -14,6 +14,9 @@
 
 #include "loop_test_support.hpp"
 
+#include "core/motion/planner.hpp"
+#include "core/motion/trajectory.hpp"
+
 #include <gtest/gtest.h>
 
 #include <dlfcn.h>
@@ -192,6 +195,38 @@ void ResetCounters() {
   g_first_syscall.store(-1);
 }
 
+// Planned motion for the script: trajectories built before the counting
+// starts (planning allocates; it runs off the loop in the server too).
+const motion::Trajectory* g_plan_a = nullptr;
+const motion::Trajectory* g_plan_b = nullptr;
+
+void BuildPlans(const ControlLoop& loop, const RobotConfig& config) {
+  static motion::Trajectory a(1 << 14);
+  static motion::Trajectory b(1 << 14);
+  const auto m = static_cast<Eigen::Index>(config.wheels.size());
+  WheelVector speed(m), accel(m);
+  for (Eigen::Index i = 0; i < m; ++i) {
+    speed[i] = config.wheels[static_cast<std::size_t>(i)].max_wheel_speed_rad_s;
+    accel[i] = config.wheel_limits[static_cast<std::size_t>(i)].max_accel_rad_s2;
+  }
+  const motion::WheelLimitSet limits = motion::ScaledLimits(speed, accel, 0.9);
+  const motion::Plan pa = motion::MakePlan(loop.kinematics(), limits, {}, motion::GotoRequest(0.3, 0.2, 0.5));
+  a.Fill(pa.path, pa.profile, 0.001);
+  motion::PathRequest square;
+  square.waypoints = {{0.2, 0, {}}, {0.2, 0.2, {}}, {0, 0.2, {}}};
+  const motion::Plan pb = motion::MakePlan(loop.kinematics(), limits, {}, square);
+  b.Fill(pb.path, pb.profile, 0.001);
+  g_plan_a = &a;
+  g_plan_b = &b;
+}
+
+Command PlanCommand(const motion::Trajectory* trajectory, std::uint64_t id) {
+  Command c = SimpleCommand(CommandKind::kPlan);
+  c.trajectory = trajectory;
+  c.plan_id = id;
+  return c;
+}
+
 // One scripted pass through every command kind and loop state; `cycle`
 // counts from 0. Called on the loop thread in stepping mode, so it must not
 // allocate either (Command is a plain value).
@@ -229,6 +264,21 @@ void SubmitScripted(ControlLoop& loop, SimDrive& drive, const LiveLimits& limits
       c = SimpleCommand(CommandKind::kSetLimits);
       c.limits = limits;
       break;
+    // Planned motion: track (feedforward + feedback, progress monitor), a
+    // twist refused during the plan, a plan replacing a plan, a preempting
+    // twist, a stop.
+    case 3000:
+      c = SimpleCommand(CommandKind::kOdometryReset);
+      c.pose = Pose2d{0.0, 0.0, 0.0};
+      break;
+    case 3001: c = PlanCommand(g_plan_a, 2 * cycle + 1); break;
+    case 3100: c = TwistCommand(0.3, 0.0, 0.0); break;  // refused: a plan runs
+    case 3400: c = PlanCommand(g_plan_b, 2 * cycle + 2); break;
+    case 3800:
+      c = TwistCommand(0.1, 0.0, 0.0);
+      c.preempt = true;
+      break;
+    case 3900: c = SimpleCommand(CommandKind::kStop); break;
     default:
       if (phase > 2900 && phase < 3000) {
         (void)loop.TrySubmit(TwistCommand(0.1, 0.1, 0.1));  // a burst: the queue fills up, TrySubmit says no
@@ -245,10 +295,13 @@ TEST(LoopAllocation, SteppingModeMakesNoAllocationLockOrSyscallOverOneHundredTho
   auto made = MakeLoopOnSim(config);
   made.loop->Start();
   const LiveLimits limits = LiveLimitsFromConfig(config);
+  BuildPlans(*made.loop, config);
   constexpr std::uint64_t kCycles = 120'000;
   ResetCounters();
   bool trap_installed = false;
   std::uint64_t events = 0;
+  std::uint64_t plans_started = 0;
+  std::uint64_t plans_ended = 0;
   std::uint64_t last_seq = 0;
   // A fresh thread, because a seccomp filter cannot be removed again.
   std::thread stepper([&] {
@@ -259,7 +312,11 @@ TEST(LoopAllocation, SteppingModeMakesNoAllocationLockOrSyscallOverOneHundredTho
     for (std::uint64_t cycle = 0; cycle < kCycles; ++cycle) {
       SubmitScripted(*made.loop, *made.drive, limits, cycle);
       made.loop->Step(0.001);
-      while (made.loop->TryPopEvent()) ++events;
+      while (const auto e = made.loop->TryPopEvent()) {
+        ++events;
+        if (e->kind == LoopEventKind::kPlanStarted) ++plans_started;
+        if (e->kind == LoopEventKind::kPlanEnded) ++plans_ended;
+      }
     }
     last_seq = made.loop->ReadTelemetry().seq;
     t_is_loop_thread = false;
@@ -267,6 +324,8 @@ TEST(LoopAllocation, SteppingModeMakesNoAllocationLockOrSyscallOverOneHundredTho
   stepper.join();
   EXPECT_EQ(last_seq, kCycles);
   EXPECT_GT(events, 100U);  // watchdog, e-stop, fault... were really exercised
+  EXPECT_GT(plans_started, 50U);  // planned motion too: two plans per script pass
+  EXPECT_GT(plans_ended, 50U);
   EXPECT_EQ(g_loop_allocations.load(), 0U);
   EXPECT_EQ(g_loop_mutex_locks.load(), 0U);
   EXPECT_EQ(g_loop_syscalls.load(), 0U) << "first trapped syscall number: " << g_first_syscall.load();
@@ -302,6 +361,7 @@ TEST(LoopAllocation, RealTimeThreadMakesNoAllocationLockOrSyscallBesidesTheSleep
   made.loop->SetLoopThreadHookForTesting(FlagLoopThread, &hook, UnflagLoopThread);
   made.loop->Start();
   const LiveLimits limits = LiveLimitsFromConfig(config);
+  BuildPlans(*made.loop, config);
   ResetCounters();
   (void)made.loop->RunThread();
   // Commands from this (non-loop) thread: the script, driven by the loop's
