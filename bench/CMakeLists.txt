@@ -33,3 +33,12 @@ if(TARGET mecanumd_ws)
   target_include_directories(ws_bench SYSTEM PRIVATE ${Boost_INCLUDE_DIRS})
   target_link_libraries(ws_bench PRIVATE nlohmann_json::nlohmann_json Boost::headers PkgConfig::HTTPLIB Threads::Threads)
 endif()
+
+# --- planned motion (core/motion, issue 12): planning time for 2/20/200 waypoints, ---
+# the loop's cost per cycle tracking vs streaming twists, executed vs planned
+# duration. Plain program, built whenever the loop is.
+if(TARGET mecanumd_loop)
+  add_executable(motion_bench motion_bench.cpp)
+  target_link_libraries(motion_bench PRIVATE mecanumd_loop mecanumd_motion)
+  target_compile_definitions(motion_bench PRIVATE MECANUMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()

@@ -6,6 +6,7 @@ add_library(mecanumd_edge STATIC
   telemetry_json.cpp
   request_json.cpp
   command_service.cpp
+  motion_service.cpp
   config_store.cpp
   edge/auth.cpp
   edge/edge_policy.cpp
@@ -38,6 +39,7 @@ add_library(mecanumd_http STATIC
   http/head_scanner.cpp
   http/routes_state.cpp
   http/routes_commands.cpp
+  http/routes_motion.cpp
   http/routes_config.cpp
   http/routes_kinematics.cpp
   http/routes_metrics.cpp

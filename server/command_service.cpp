@@ -55,6 +55,15 @@ std::optional<ApiError> MotionConflict(const ControlLoop& loop, const Telemetry&
   return std::nullopt;
 }
 
+// A plan needs no re-sending, so a twist stream must not override it by accident.
+std::optional<ApiError> PlanConflict(const Telemetry& t, bool preempt) {
+  const bool running = t.plan.state == PlanState::kRunning || t.plan.state == PlanState::kSettling;
+  if (!running || preempt) return std::nullopt;
+  return MakeError(409, "plan_active",
+                   "A planned motion (plan " + std::to_string(t.plan.id) +
+                       ") is running; send \"preempt\": true to replace it, or POST /api/v1/cmd/stop to cancel it.");
+}
+
 Result<Ok> Submit(ControlLoop& loop, CommandKind kind, SourceId source) {
   Command command;
   command.kind = kind;
@@ -71,13 +80,15 @@ json MotionReply::ToJson() const {
   return {{"accepted", true}, {"wheel_speeds_rad_s", speeds}, {"scale", scale}, {"twist", TwistToJson(twist)}};
 }
 
-CommandService::CommandService(ControlLoop& loop, ConfigStore& config) : loop_(loop), config_(config) {}
+CommandService::CommandService(ControlLoop& loop, ConfigStore& config) : loop_(loop), config_(config), motion_(loop, config) {}
 
 Result<MotionReply> CommandService::Twist(const json& body, SourceId source) {
   TwistRequest request;
+  bool preempt = false;
   try {
     FieldReader reader(body);
     request = ReadTwist(reader);
+    preempt = reader.Flag("preempt", false);
     reader.Finish();
   } catch (const RequestError& e) {
     return e.error();
@@ -85,6 +96,7 @@ Result<MotionReply> CommandService::Twist(const json& body, SourceId source) {
   const auto kinematics = config_.kinematics();
   const Telemetry t = loop_.ReadTelemetry();
   if (auto conflict = MotionConflict(loop_, t, *kinematics)) return *conflict;
+  if (auto conflict = PlanConflict(t, preempt)) return *conflict;
 
   // The preview uses the heading the loop has now; the loop itself re-applies
   // H(phi) every cycle for a world-frame twist.
@@ -97,6 +109,7 @@ Result<MotionReply> CommandService::Twist(const json& body, SourceId source) {
   command.frame = request.world ? Frame::kWorld : Frame::kBody;
   command.twist = {request.wz, request.vx, request.vy};
   command.source = source;
+  command.preempt = preempt;
   if (!loop_.TrySubmit(command)) return QueueFull();
   // An e-stop answered while this command was on its way: the loop applies
   // the latch before it drains the queue, so it will refuse this one too.
@@ -107,15 +120,18 @@ Result<MotionReply> CommandService::Twist(const json& body, SourceId source) {
 Result<MotionReply> CommandService::Wheels(const json& body, SourceId source) {
   const auto kinematics = config_.kinematics();
   WheelVector wheel_speed_rad_s;
+  bool preempt = false;
   try {
     FieldReader reader(body);
     wheel_speed_rad_s = reader.Numbers("wheel_speeds_rad_s", kinematics->wheel_count(), kMaxWheelSpeedRequest_rad_s);
+    preempt = reader.Flag("preempt", false);
     reader.Finish();
   } catch (const RequestError& e) {
     return e.error();
   }
   const Telemetry t = loop_.ReadTelemetry();
   if (auto conflict = MotionConflict(loop_, t, *kinematics)) return *conflict;
+  if (auto conflict = PlanConflict(t, preempt)) return *conflict;
 
   const SaturatedWheelSpeeds saturated = DesaturateWheelSpeeds(wheel_speed_rad_s, kinematics->max_wheel_speed_rad_s());
   Command command;
@@ -125,6 +141,7 @@ Result<MotionReply> CommandService::Wheels(const json& body, SourceId source) {
     command.wheel_speed_rad_s[static_cast<std::size_t>(i)] = wheel_speed_rad_s[i];
   }
   command.source = source;
+  command.preempt = preempt;
   if (!loop_.TrySubmit(command)) return QueueFull();
   if (loop_.estop_latched()) return EStopLatched();
   return MotionReply{saturated.wheel_speed_rad_s, saturated.scale, kinematics->Forward(saturated.wheel_speed_rad_s).twist};

@@ -7,6 +7,7 @@
 #include "core/loop/command.hpp"
 #include "server/api_error.hpp"
 #include "server/config_store.hpp"
+#include "server/motion_service.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -36,11 +37,12 @@ class CommandService {
  public:
   CommandService(ControlLoop& loop, ConfigStore& config);
 
-  /// body: {"vx","vy","wz","frame"} (REST) — for the WebSocket pass the message
+  /// body: {"vx","vy","wz","frame","preempt"} (REST) — for the WebSocket pass the message
   /// with "type" and "id" removed. Unknown fields, non-numbers, non-finite
-  /// values and a bad frame are 400; e-stop or fault is 409; a full queue 503.
+  /// values and a bad frame are 400; e-stop or fault is 409; a running plan
+  /// is 409 plan_active unless "preempt": true; a full queue 503.
   [[nodiscard]] Result<MotionReply> Twist(const nlohmann::json& body, SourceId source);
-  /// body: {"wheel_speeds_rad_s":[...]} with exactly one entry per wheel.
+  /// body: {"wheel_speeds_rad_s":[...],"preempt"?} with exactly one entry per wheel.
   [[nodiscard]] Result<MotionReply> Wheels(const nlohmann::json& body, SourceId source);
   [[nodiscard]] Result<Ok> Stop(SourceId source);
   [[nodiscard]] Result<Ok> EStop(SourceId source);
@@ -52,10 +54,13 @@ class CommandService {
   [[nodiscard]] Result<Ok> OdometryReset(const nlohmann::json& body, SourceId source);
   /// Sends kCommanderLost for `source` (WebSocket disconnect).
   void ReleaseCommander(SourceId source);
+  /// Planned motion (goto, path, plan preview, motion state).
+  [[nodiscard]] MotionService& motion() { return motion_; }
 
  private:
   ControlLoop& loop_;
   ConfigStore& config_;
+  MotionService motion_;
 };
 
 }  // namespace mecanumd::server

@@ -94,6 +94,16 @@ double FieldReader::Number(std::string_view key, double fallback, double max_abs
   return ReadFiniteNumber(Raw(key), std::string(key), max_abs);
 }
 
+bool FieldReader::Flag(std::string_view key, bool fallback) {
+  if (!Has(key)) return fallback;
+  const json& v = Raw(key);
+  if (!v.is_boolean()) {
+    const std::string field(key);
+    throw RequestError(MakeError(400, "invalid_type", "Field \"" + field + "\" must be true or false, got " + TypeName(v) + " " + Quote(v) + ".", field));
+  }
+  return v.get<bool>();
+}
+
 std::string FieldReader::Choice(std::string_view key, std::string_view fallback, std::initializer_list<std::string_view> allowed) {
   if (!Has(key)) return std::string(fallback);
   const json& v = Raw(key);

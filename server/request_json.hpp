@@ -54,6 +54,8 @@ class FieldReader {
   [[nodiscard]] bool Has(std::string_view key) const;
   /// A finite number with |value| <= max_abs; `fallback` when absent.
   [[nodiscard]] double Number(std::string_view key, double fallback, double max_abs);
+  /// A JSON boolean; `fallback` when absent.
+  [[nodiscard]] bool Flag(std::string_view key, bool fallback);
   /// One of `allowed`; `fallback` when absent.
   [[nodiscard]] std::string Choice(std::string_view key, std::string_view fallback,
                                    std::initializer_list<std::string_view> allowed);

@@ -11,6 +11,27 @@ json NullableString(std::string_view s) { return s.empty() ? json(nullptr) : jso
 json Latency(const LatencySummary& l) { return {{"p50", l.p50_us}, {"p99", l.p99_us}, {"max", l.max_us}}; }
 }  // namespace
 
+json PlanToJson(const Telemetry& t) {
+  const PlanTelemetry& p = t.plan;
+  if (p.id == 0) return nullptr;
+  const std::string_view reason = ReasonName(p.end_reason);
+  return {{"id", p.id},
+          {"kind", PlanKindName(p.kind)},
+          {"state", PlanStateName(p.state)},
+          {"end_reason", reason.empty() ? json(nullptr) : json(std::string(reason))},
+          {"elapsed_s", p.elapsed_s},
+          {"duration_s", p.duration_s},
+          {"remaining_s", p.remaining_s},
+          {"progress", p.progress},
+          {"reference", {{"x", p.reference.x_m}, {"y", p.reference.y_m}, {"theta", p.reference.theta_rad}}},
+          {"tracking_error",
+           {{"xy_m", p.error_xy_m}, {"theta_rad", p.error_theta_rad}, {"max_xy_m", p.max_error_xy_m}, {"max_theta_rad", p.max_error_theta_rad}}},
+          {"peak_ratios",
+           {{"command_speed", p.peak_command_speed_ratio},
+            {"command_accel", p.peak_command_accel_ratio},
+            {"measured_speed", p.peak_measured_speed_ratio}}}};
+}
+
 json TelemetryToJson(const Telemetry& t, const ChassisKinematics& kin, std::string_view backend_kind) {
   json wheels = json::array();
   for (std::size_t i = 0; i < t.wheel_count && i < kin.wheel_count(); ++i) {
@@ -24,6 +45,7 @@ json TelemetryToJson(const Telemetry& t, const ChassisKinematics& kin, std::stri
   }
   const char* kind = t.command_kind == ActiveCommand::kTwist    ? "twist"
                      : t.command_kind == ActiveCommand::kWheels ? "wheels"
+                     : t.command_kind == ActiveCommand::kPlan   ? "plan"
                                                                 : "none";
   json histogram = json::array();
   for (std::size_t b = 0; b < kLatencyBuckets; ++b) {
@@ -61,6 +83,7 @@ json TelemetryToJson(const Telemetry& t, const ChassisKinematics& kin, std::stri
         {"latency_histogram_us", histogram},
         {"compute_us", {{"last", t.loop.compute_us_last}, {"max", t.loop.compute_us_max}}}}},
       {"backend", {{"kind", std::string(backend_kind)}, {"ok", t.backend_ok}}},
+      {"plan", PlanToJson(t)},
   };
 }
 

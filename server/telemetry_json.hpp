@@ -19,6 +19,10 @@ using mecanumd::ReasonName;
 
 [[nodiscard]] nlohmann::json TwistToJson(const BodyTwist& twist);
 
+/// The "plan" object of the state, the telemetry and GET /api/v1/motion:
+/// the running plan or the last one and how it ended; null before the first.
+[[nodiscard]] nlohmann::json PlanToJson(const Telemetry& telemetry);
+
 /// The state object of the API contract (see docs/api.md), wheels named from
 /// the kinematics, backend kind as given.
 [[nodiscard]] nlohmann::json TelemetryToJson(const Telemetry& t, const ChassisKinematics& kinematics,

@@ -114,6 +114,7 @@ void HttpServer::Impl::Setup() {
 
   RegisterStateRoutes(router, ctx);
   RegisterCommandRoutes(router, ctx);
+  RegisterMotionRoutes(router, ctx);
   RegisterConfigRoutes(router, ctx);
   RegisterKinematicsRoutes(router, ctx);
   RegisterMetricsRoutes(router, ctx);

@@ -29,6 +29,7 @@ struct RouteContext {
 
 void RegisterStateRoutes(Router& router, const RouteContext& ctx);       // healthz, readyz, info, state
 void RegisterCommandRoutes(Router& router, const RouteContext& ctx);     // cmd/*, estop, faults, odometry
+void RegisterMotionRoutes(Router& router, const RouteContext& ctx);      // cmd/goto, cmd/path, motion, motion/plan
 void RegisterConfigRoutes(Router& router, const RouteContext& ctx);      // config
 void RegisterKinematicsRoutes(Router& router, const RouteContext& ctx);  // kinematics, limits
 void RegisterMetricsRoutes(Router& router, const RouteContext& ctx);     // /metrics

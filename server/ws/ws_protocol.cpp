@@ -164,6 +164,32 @@ Outcome Protocol::HandleText(std::string_view text, SourceId source, bool within
         ack.update(reply.ToJson());
         out.reply = ack.dump();
       }
+    } else if (type == "goto" || type == "path") {
+      // Planned motion: the reply (ack) carries the plan id and duration.
+      const json body = Body(msg);
+      const auto result = type == "goto" ? commands_.motion().Goto(body, source, /*wait_for_rest=*/false)
+                                         : commands_.motion().Path(body, source, /*wait_for_rest=*/false);
+      if (const ApiError* e = std::get_if<ApiError>(&result)) throw DispatchError{*e};
+      out.motion_accepted = true;
+      if (has_id) {
+        json ack = Ack(id);
+        ack.update(std::get<json>(result));
+        out.reply = ack.dump();
+      }
+    } else if (type == "plan") {
+      // The plan without moving: always answered (that is its point).
+      const auto result = commands_.motion().Preview(Body(msg));
+      if (const ApiError* e = std::get_if<ApiError>(&result)) throw DispatchError{*e};
+      json reply = std::get<json>(result);
+      reply["type"] = "plan";
+      reply["id"] = id;
+      out.reply = reply.dump();
+    } else if (type == "motion") {
+      RefuseOtherFields(msg, {});
+      json reply = commands_.motion().State();
+      reply["type"] = "motion";
+      reply["id"] = id;
+      out.reply = reply.dump();
     } else if (type == "stop" || type == "estop" || type == "estop_clear") {
       RefuseOtherFields(msg, {});
       if (type == "stop") {
@@ -176,8 +202,8 @@ Outcome Protocol::HandleText(std::string_view text, SourceId source, bool within
       if (has_id) out.reply = Ack(id).dump();
     } else {
       throw DispatchError{Error("unknown_type",
-                                "Field \"type\" must be one of \"subscribe\", \"unsubscribe\", \"twist\", \"wheels\", \"stop\", "
-                                "\"estop\", \"estop_clear\", \"ping\", got " + Quote(type_value) + ".",
+                                "Field \"type\" must be one of \"subscribe\", \"unsubscribe\", \"twist\", \"wheels\", \"goto\", "
+                                "\"path\", \"plan\", \"motion\", \"stop\", \"estop\", \"estop_clear\", \"ping\", got " + Quote(type_value) + ".",
                                 "type")};
     }
   } catch (const DispatchError& e) {
