@@ -48,6 +48,11 @@ struct ControlLoop::Impl {
         settings(config.loop),
         controller(kinematics, *drive, LiveLimitsFromConfig(config), events),
         trajectories(kTrajectorySlots, motion::kDefaultTrajectoryCapacity) {
+    // Planned motion leads its feedforward by the drive's velocity time
+    // constant; only the simulator's is known (other drives: 0).
+    TrackingSettings tracking;
+    if (config.drive.kind == "sim") tracking.feedforward_lead_s = config.drive.sim.time_constant_s;
+    controller.SetTrackingSettings(tracking);
     Telemetry initial;
     controller.FillTelemetry(0.0, initial);
     initial.loop.rate_hz = settings.rate_hz;

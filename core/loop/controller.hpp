@@ -50,6 +50,9 @@ class Controller {
   /// limit is physically impossible: a fault, like a non-finite value.
   static constexpr double kImpossibleSpeedFactor = 10.0;
 
+  /// Off the loop, before it runs: gains and bounds of planned motion.
+  void SetTrackingSettings(const TrackingSettings& settings) { plan_.set_settings(settings); }
+
   /// From now on: refuse motion and ramp to zero at the e-stop deceleration.
   void RequestShutdown(double time_s);
 

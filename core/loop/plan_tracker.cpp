@@ -73,9 +73,9 @@ PlanTracker::Output PlanTracker::Update(double time_s, const Pose2d& pose_W) {
       return out;
     }
   }
-  out.twist_W = WorldTwist{ref.twist_W.wz_rad_s + settings_.kp_theta_per_s * etheta,
-                           ref.twist_W.vx_m_s + settings_.kp_xy_per_s * ex,
-                           ref.twist_W.vy_m_s + settings_.kp_xy_per_s * ey};
+  const WorldTwist ff = settings_.feedforward_lead_s > 0.0 ? trajectory_->Sample(t + settings_.feedforward_lead_s).twist_W : ref.twist_W;
+  out.twist_W = WorldTwist{ff.wz_rad_s + settings_.kp_theta_per_s * etheta, ff.vx_m_s + settings_.kp_xy_per_s * ex,
+                           ff.vy_m_s + settings_.kp_xy_per_s * ey};
   return out;
 }
 

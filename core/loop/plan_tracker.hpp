@@ -22,11 +22,18 @@ struct TrackingSettings {
   double settle_xy_m{0.002};       ///< the goal is reached within this...
   double settle_theta_rad{0.002};  ///< ...and this
   double settle_timeout_s{2.0};    ///< after the reference ends; then "no progress"
+  /// The feedforward twist is taken this far ahead of the reference pose, so
+  /// that a drive whose speed follows its command with this time constant
+  /// (first-order lag) is where the plan wants it (the simulator: its
+  /// drive.sim.time_constant_s).
+  double feedforward_lead_s{0.0};
 };
 
 class PlanTracker {
  public:
   explicit PlanTracker(TrackingSettings settings = {}) : settings_(settings) {}
+  /// Off the loop, before it runs.
+  void set_settings(const TrackingSettings& settings) { settings_ = settings; }
 
   /// Starts tracking `command.trajectory` (a kPlan command) at `time_s`.
   void Start(const Command& command, double time_s);

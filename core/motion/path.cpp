@@ -221,29 +221,37 @@ Path Path::Build(const Pose2d& start_WB, const PathRequest& request) {
       break;
     }
     case HeadingMode::kPath: {
+      // Face along the travel direction, turning from one segment's direction
+      // to the next between the segments' midpoints (one cubic with zero end
+      // slopes across each blended corner): the yaw rate spreads over about a
+      // segment instead of the short arc, so the heading does not demand
+      // more of the wheels than the translation. At a sharp corner the robot
+      // turns in place (the lines hold their direction up to it).
       double cur_s = 0.0;
       double cur_phi = phi0;
-      bool first_line = true;
-      for (const Piece& p : path.pieces_) {
+      for (std::size_t i = 0; i < path.pieces_.size(); ++i) {
+        const Piece& p = path.pieces_[i];
         const double end = p.s0 + p.length;
         if (p.kind == PieceKind::kLine) {
           const double target = cur_phi + WrapAngle(p.direction_rad - cur_phi);
-          // The first line turns in from the start heading; later ones hold the tangent.
-          path.heading_.push_back(HeadingSegment{first_line ? cur_s : p.s0, end, first_line ? cur_phi : target, target, 0.0, 0.0});
+          const bool hold_to_end = i + 1 == path.pieces_.size() || path.pieces_[i + 1].kind == PieceKind::kTurnInPlace;
+          // After a turn in place the heading is already the direction: hold it.
+          const double mid = (cur_s == p.s0 && target == cur_phi) ? p.s0 : p.s0 + 0.5 * p.length;
+          if (mid > cur_s) path.heading_.push_back(HeadingSegment{cur_s, mid, cur_phi, target, 0.0, 0.0});
+          cur_s = std::max(cur_s, mid);
           cur_phi = target;
-          first_line = false;
-        } else if (p.kind == PieceKind::kArc) {
-          const double end_dir = p.direction_rad + p.curvature * p.length;
-          const double target = cur_phi + WrapAngle(end_dir - cur_phi);
-          path.heading_.push_back(HeadingSegment{p.s0, end, cur_phi, target, 0.0, 0.0});
-          cur_phi = target;
-        } else {
+          if (hold_to_end && end > cur_s) {
+            path.heading_.push_back(HeadingSegment{cur_s, end, cur_phi, cur_phi, 0.0, 0.0});
+            cur_s = end;
+          }
+        } else if (p.kind == PieceKind::kTurnInPlace) {
           const double target = cur_phi + p.direction_rad;
           const double slope = p.direction_rad > 0 ? 1.0 : -1.0;
           path.heading_.push_back(HeadingSegment{p.s0, end, cur_phi, target, slope, slope});
           cur_phi = target;
+          cur_s = end;
         }
-        cur_s = end;
+        // kArc: covered by the transition that ends at the next line's midpoint.
       }
       break;
     }

@@ -96,6 +96,23 @@ TEST(PlanTracking, SquareIsFollowedWithinTwoCentimetres) {
   EXPECT_LT(t.plan.max_error_theta_rad, 0.02);
 }
 
+TEST(PlanTracking, FigureEightFacingAlongThePathIsFollowedWithinTwoCentimetres) {
+  Rig rig;
+  motion::PathRequest r;
+  r.heading = motion::HeadingMode::kPath;
+  for (int i = 1; i <= 16; ++i) {
+    const double t = 2 * std::numbers::pi * i / 16;
+    r.waypoints.push_back({std::sin(t), std::sin(t) * std::cos(t), {}});
+  }
+  rig.Plan(r);
+  const Telemetry t = rig.RunPlan(30.0);
+  EXPECT_EQ(t.plan.state, PlanState::kCompleted);
+  EXPECT_LT(t.plan.max_error_xy_m, 0.02);
+  EXPECT_LT(t.plan.max_error_theta_rad, 0.05);
+  EXPECT_LE(t.plan.peak_command_speed_ratio, 1.0 + 1e-9);
+  EXPECT_LE(t.plan.peak_command_accel_ratio, 1.0 + 1e-9);
+}
+
 TEST(PlanTracking, TwistIsRefusedDuringAPlanUnlessItPreempts) {
   Rig rig;
   rig.Plan(motion::GotoRequest(2.0, 0.0, 0.0));
@@ -196,14 +213,16 @@ TEST(PlanTracking, TheProgressMonitorAbortsWhenTheGoalIsNotReached) {
   // The robot keeps "finding" itself 5 mm short of the goal (as if a wheel
   // slipped without the drive noticing): it cannot settle.
   Telemetry t = rig.loop.ReadTelemetry();
-  while (t.plan.state == PlanState::kRunning) t = rig.Run(0.01);
-  ASSERT_EQ(t.plan.state, PlanState::kSettling);
-  for (int i = 0; i < 3000 && t.plan.state == PlanState::kSettling; ++i) {
+  while (t.plan.state == PlanState::kRunning && t.plan.remaining_s > 0.05) t = rig.Run(0.01);
+  bool settled_phase_seen = false;
+  for (int i = 0; i < 3000 && (t.plan.state == PlanState::kRunning || t.plan.state == PlanState::kSettling); ++i) {
     Command reset = SimpleCommand(CommandKind::kOdometryReset);
     reset.pose = Pose2d{1.0 - 0.005, 0.0, 0.0};
     ASSERT_TRUE(rig.loop.TrySubmit(reset));
     t = rig.Run(0.01);
+    settled_phase_seen = settled_phase_seen || t.plan.state == PlanState::kSettling;
   }
+  EXPECT_TRUE(settled_phase_seen);
   EXPECT_EQ(t.plan.state, PlanState::kAborted);
   EXPECT_EQ(t.plan.end_reason, Reason::kPlanNoProgress);
 }
