@@ -203,6 +203,28 @@ void ReadScriptedFault(ObjectReader& r, const std::vector<WheelSpec>& wheels, Si
   r.Finish();
 }
 
+// /drive/sim/inverted_wheels: wheel names, each at most once.
+void ReadInvertedWheels(ObjectReader& r, const std::vector<WheelSpec>& wheels, std::vector<WheelIndex>& out) {
+  const std::string path = r.PathOf("inverted_wheels");
+  const json& list = r.Raw("inverted_wheels");
+  if (!list.is_array()) r.Fail(path, "must be an array of wheel names" + Got(list));
+  out.clear();
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    const std::string item_path = path + "/" + std::to_string(i);
+    if (!list[i].is_string()) r.Fail(item_path, "must be a wheel name (a string)" + Got(list[i]));
+    const std::string& name = list[i].get_ref<const std::string&>();
+    const auto it = std::find_if(wheels.begin(), wheels.end(), [&](const WheelSpec& w) { return w.name == name; });
+    if (it == wheels.end()) {
+      std::string names;
+      for (const WheelSpec& w : wheels) names += (names.empty() ? "" : ", ") + w.name;
+      r.Fail(item_path, "must name a wheel (" + names + ")" + Got(list[i]));
+    }
+    const WheelIndex index{static_cast<std::uint8_t>(it - wheels.begin())};
+    if (std::find(out.begin(), out.end(), index) != out.end()) r.Fail(item_path, "names a wheel already listed" + Got(list[i]));
+    out.push_back(index);
+  }
+}
+
 void Validate(const RobotConfig& c, const std::string& source) {
   try {
     ValidateLayout(c.wheels);
@@ -286,6 +308,7 @@ RobotConfig ConfigFromJson(const json& j, const std::string& source) {
           ReadScriptedFault(f, c.wheels, c.drive.sim.faults[i]);
         }
       }
+      if (s.Has("inverted_wheels")) ReadInvertedWheels(s, c.wheels, c.drive.sim.inverted_wheels);
       s.Finish();
     }
     d.Finish();
@@ -416,6 +439,13 @@ json ConfigToJson(const RobotConfig& c) {
       faults.push_back({{"wheel", wheel}, {"fault", ScriptedFaultName(f)}, {"at_s", f.at_s}, {"persistent", f.persistent}});
     }
     sim["faults"] = faults;
+  }
+  if (!c.drive.sim.inverted_wheels.empty()) {
+    json inverted = json::array();
+    for (const WheelIndex w : c.drive.sim.inverted_wheels) {
+      inverted.push_back(w.value < c.wheels.size() ? c.wheels[w.value].name : std::to_string(w.value));
+    }
+    sim["inverted_wheels"] = inverted;
   }
   return {
       {"name", c.name},

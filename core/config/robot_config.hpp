@@ -67,6 +67,9 @@ struct SimDriveSettings {
   double noise_rad_s{0.0};               ///< std-dev of speed noise
   std::uint64_t seed{1};
   std::vector<SimScriptedFault> faults;  ///< scripted fault injection (rehearsals, tests)
+  /// Wheels whose simulated motor turns the wrong way (a swapped motor lead):
+  /// the wheel moves at minus its command. Rehearses the dashboard's wheel check.
+  std::vector<WheelIndex> inverted_wheels;
   bool operator==(const SimDriveSettings&) const = default;
 };
 

@@ -45,6 +45,12 @@ SimDrive::SimDrive(const SimDriveSettings& settings, std::size_t wheel_count, Si
       throw std::invalid_argument("SimDrive: a scripted fault needs a wheel below the wheel count, a fault and at_s >= 0");
     }
   }
+  direction_.fill(1.0);
+  for (const WheelIndex w : settings.inverted_wheels) {
+    if (w.value >= wheel_count) throw std::invalid_argument("SimDrive: an inverted wheel must be below the wheel count");
+    direction_[w.value] = -1.0;
+  }
+  settings_.inverted_wheels.clear();  // direction_ is what the loop uses
   scripted_ = settings.faults;
   std::stable_sort(scripted_.begin(), scripted_.end(),
                    [](const SimScriptedFault& a, const SimScriptedFault& b) { return a.at_s < b.at_s; });
@@ -78,7 +84,7 @@ DriveStatus SimDrive::Read(DriveFeedback& feedback, double time_s, double period
   const double max_step = settings_.max_accel_rad_s2 * dt;
   for (std::size_t i = 0; i < wheel_count_; ++i) {
     const DriveFault injected = injected_[i].load(std::memory_order_acquire);
-    const double target = active ? command_rad_s_[i] : 0.0;
+    const double target = active ? direction_[i] * command_rad_s_[i] : 0.0;
     if (injected == DriveFault::kStalled) {
       speed_rad_s_[i] = 0.0;  // the wheel is blocked
     } else {

@@ -17,6 +17,10 @@
 // Scripted faults (SimDriveSettings::faults, /drive/sim/faults in the config)
 // go through the same injection, once each, at the first Read whose time_s
 // reaches their at_s.
+//
+// Inverted wheels (SimDriveSettings::inverted_wheels): the motor of such a
+// wheel turns the wrong way, as with swapped motor leads: the wheel (and so
+// its measured speed and position) moves at minus the commanded speed.
 
 #include "core/config/robot_config.hpp"
 #include "core/drive/drive.hpp"
@@ -39,7 +43,8 @@ class SimDrive final : public Drive {
  public:
   /// `wheel_count` in [1, kMaxWheels]; throws std::invalid_argument otherwise
   /// or for a negative time constant, acceleration or noise, or a scripted
-  /// fault on a wheel beyond `wheel_count` or at a negative time. Not RT.
+  /// fault on a wheel beyond `wheel_count` or at a negative time, or an
+  /// inverted wheel beyond `wheel_count`. Not RT.
   SimDrive(const SimDriveSettings& settings, std::size_t wheel_count, SimFaultSettings faults = {});
 
   [[nodiscard]] std::string_view kind() const override { return "sim"; }
@@ -84,6 +89,7 @@ class SimDrive final : public Drive {
   std::array<double, kMaxWheels> measured_position_rad_{};
   std::array<double, kMaxWheels> not_moving_s_{};
   std::array<DriveFault, kMaxWheels> reported_{};
+  std::array<double, kMaxWheels> direction_{};  // +1, or -1 for an inverted wheel
   std::uint64_t rng_state_{0};
   std::vector<SimScriptedFault> scripted_;  // sorted by at_s; built at construction
   std::size_t next_scripted_{0};            // first scripted fault not yet injected

@@ -260,6 +260,32 @@ TEST(ConfigLoader, RejectsBadScriptedSimFaultsNamingThePath) {
   EXPECT_THAT(ErrorOf(not_array).what(), HasSubstr("/drive/sim/faults: must be an array"));
 }
 
+TEST(ConfigLoader, ReadsInvertedSimWheelsByNameAndRoundTripsThem) {
+  json j = PaperJson();
+  j["drive"]["sim"]["inverted_wheels"] = json::array({"rear_left", "front_right"});
+  const RobotConfig c = ConfigFromJson(j, "x");
+  EXPECT_EQ(c.drive.sim.inverted_wheels, (std::vector<WheelIndex>{WheelIndex{3}, WheelIndex{1}}));
+  const json dumped = ConfigToJson(c);
+  EXPECT_EQ(dumped["drive"]["sim"]["inverted_wheels"], json::array({"rear_left", "front_right"}));
+  EXPECT_EQ(ConfigFromJson(dumped, "dumped"), c);
+  EXPECT_FALSE(ConfigToJson(ConfigFromJson(PaperJson(), "x"))["drive"]["sim"].contains("inverted_wheels"));
+}
+
+TEST(ConfigLoader, RejectsBadInvertedSimWheelsNamingThePath) {
+  const auto error_with = [](const json& inverted) {
+    json j = PaperJson();
+    j["drive"]["sim"]["inverted_wheels"] = inverted;
+    return std::string(ErrorOf(j).what());
+  };
+  EXPECT_EQ(error_with(json::array({"front_left", "middle"})),
+            "config/x.json: /drive/sim/inverted_wheels/1: must name a wheel (front_left, front_right, rear_right, rear_left) "
+            "(got \"middle\")");
+  EXPECT_EQ(error_with(json::array({2})), "config/x.json: /drive/sim/inverted_wheels/0: must be a wheel name (a string) (got 2)");
+  EXPECT_EQ(error_with(json::array({"rear_left", "rear_left"})),
+            "config/x.json: /drive/sim/inverted_wheels/1: names a wheel already listed (got \"rear_left\")");
+  EXPECT_EQ(error_with("rear_left"), "config/x.json: /drive/sim/inverted_wheels: must be an array of wheel names (got \"rear_left\")");
+}
+
 TEST(LoadConfigFile, NamesTheFileInEveryError) {
   json j = PaperJson();
   j["wheels"][0]["beta_deg"] = 400;

@@ -248,6 +248,29 @@ TEST(SimDrive, RejectsAScriptedFaultOnAMissingWheel) {
   EXPECT_THROW(SimDrive(settings, 3), std::invalid_argument);
 }
 
+TEST(SimDrive, InvertedWheelMovesAgainstItsCommandAndTheOthersDoNot) {
+  SimDriveSettings settings = NoLimitSettings();
+  settings.inverted_wheels = {WheelIndex{1}};
+  SimDrive drive(settings, 4);
+  drive.Start();
+  WheelVector command(4);
+  command << 5.0, 6.0, -7.0, 8.0;
+  const DriveFeedback fb = RunDrive(drive, command, 0.5);
+  EXPECT_NEAR(fb.speed_rad_s[0], 5.0, 1e-4);
+  EXPECT_NEAR(fb.speed_rad_s[1], -6.0, 1e-4);  // the swapped motor
+  EXPECT_NEAR(fb.speed_rad_s[2], -7.0, 1e-4);
+  EXPECT_NEAR(fb.speed_rad_s[3], 8.0, 1e-4);
+  EXPECT_LT(fb.position_rad[1], -2.0);  // about -6 rad/s for 0.5 s, less the lag
+  EXPECT_GT(fb.position_rad[0], 2.0);
+}
+
+TEST(SimDrive, RejectsAnInvertedWheelBeyondTheWheelCount) {
+  SimDriveSettings settings = NoLimitSettings();
+  settings.inverted_wheels = {WheelIndex{3}};
+  EXPECT_THROW(SimDrive(settings, 3), std::invalid_argument);
+  EXPECT_NO_THROW(SimDrive(settings, 4));
+}
+
 TEST(SimDrive, RejectsBadConstruction) {
   EXPECT_THROW(SimDrive(SimDriveSettings{}, 0), std::invalid_argument);
   EXPECT_THROW(SimDrive(SimDriveSettings{}, kMaxWheels + 1), std::invalid_argument);
