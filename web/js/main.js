@@ -52,13 +52,20 @@ function askToken(message) {
       cleanup();
       resolve(false);
     };
+    // Escape would close the dialog without an answer: make it "watch only".
+    const onCancel = (e) => {
+      e.preventDefault();
+      onWatch();
+    };
     const cleanup = () => {
       form.removeEventListener("submit", onSubmit);
       $("token-watch").removeEventListener("click", onWatch);
+      dialog.removeEventListener("cancel", onCancel);
       dialog.close();
     };
     form.addEventListener("submit", onSubmit);
     $("token-watch").addEventListener("click", onWatch);
+    dialog.addEventListener("cancel", onCancel);
     dialog.showModal();
     $("token-input").focus();
   });
