@@ -33,7 +33,7 @@ async function runCheck(config) {
 test("the wheel check reports every wheel and motion of the simulated robot as right", async () => {
   const r = await runCheck(defaultConfig());
   try {
-    assert.equal(r.status, "done-ok", await r.page.textContent("#wheelcheck-status"));
+    assert.equal(r.status, "done-ok", `${await r.page.textContent("#wheelcheck-status")}\n${JSON.stringify([r.wheels, r.motions], null, 1)}`);
     assert.deepEqual(r.wheels.map((w) => w.wheel), WHEELS);
     for (const w of r.wheels) assert.equal(w.verdict, "ok", w.text);
     assert.deepEqual(r.motions.map((m) => m.motion), ["forward", "strafe_left", "turn_left"]);
@@ -55,7 +55,7 @@ test("the wheel check reports a wheel whose motor the simulated drive inverts", 
   config.drive = { ...config.drive, sim: { ...(config.drive?.sim || {}), inverted_wheels: ["front_right"] } };
   const r = await runCheck(config);
   try {
-    assert.equal(r.status, "done-bad");
+    assert.equal(r.status, "done-bad", `${await r.page.textContent("#wheelcheck-status")}\n${JSON.stringify([r.wheels, r.motions], null, 1)}`);
     const byName = Object.fromEntries(r.wheels.map((w) => [w.wheel, w]));
     assert.equal(byName.front_right.verdict, "inverted", byName.front_right.text);
     assert.match(byName.front_right.text, /inverted/);

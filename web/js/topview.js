@@ -246,11 +246,13 @@ export class TopView {
     });
 
     // Heading readout, top right.
-    ctx.fillStyle = "rgba(248,250,252,0.92)";
-    ctx.fillRect(w - 132, 8, 124, 24);
-    ctx.fillStyle = "#0f172a";
     ctx.font = "12px system-ui, sans-serif";
-    ctx.fillText(`heading ${deg(pose.theta)}° (world)`, w - 126, 24);
+    const label = `heading ${deg(pose.theta)}° (world)`;
+    const tw = ctx.measureText(label).width;
+    ctx.fillStyle = "rgba(248,250,252,0.92)";
+    ctx.fillRect(w - tw - 20, 8, tw + 12, 24);
+    ctx.fillStyle = "#0f172a";
+    ctx.fillText(label, w - tw - 14, 24);
   }
 }
 

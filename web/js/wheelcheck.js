@@ -7,7 +7,9 @@
 // 1 and 3 backward, 2 and 4 forward; 1 and 4 backward, 2 and 3 forward).
 
 const RUN_MS = 1000;
-const SETTLE_MS = 400; // samples before this (the ramp) are not judged
+const SETTLE_MS = 300; // the command must have been applied this long (the motor's lag) before a sample is judged
+const MIN_SAMPLES = 5; // judged samples needed (at 50 Hz: 0.1 s)
+const ATTEMPTS = 3;
 const RESEND_MS = 100; // well inside the watchdog
 const STOP_WAIT_MS = 1500;
 const MOVED_FRACTION = 0.3; // |measured| above this fraction of the command counts as moving
@@ -83,8 +85,8 @@ export class WheelCheck {
       for (let i = 0; i < this.names.length; i++) {
         this.setStatus("running", `Spinning wheel ${i + 1} (${this.names[i]}) at ${speed.toFixed(1)} rad/s…`);
         const u = this.names.map((_, k) => (k === i ? speed : 0));
-        const mean = await this.drive({ type: "wheels", wheel_speeds_rad_s: u });
-        allOk = this.reportWheel(i, speed, mean) && allOk;
+        const speeds = await this.drive({ type: "wheels", wheel_speeds_rad_s: u }, u);
+        allOk = this.reportWheel(i, speed, speeds) && allOk;
       }
       const motions = [
         ["forward", "forward", [0, 1, 0]],
@@ -97,8 +99,9 @@ export class WheelCheck {
         const f = speed / Math.max(...raw.map(Math.abs));
         const twist = { wz: dir[0] * f, vx: dir[1] * f, vy: dir[2] * f };
         this.setStatus("running", `Motion: ${label}…`);
-        const mean = await this.drive({ type: "twist", vx: twist.vx, vy: twist.vy, wz: twist.wz, frame: "body" });
-        allOk = this.reportMotion(key, label, twist, raw.map((v) => v * f), mean) && allOk;
+        const u = raw.map((v) => v * f);
+        const speeds = await this.drive({ type: "twist", vx: twist.vx, vy: twist.vy, wz: twist.wz, frame: "body" }, u);
+        allOk = this.reportMotion(key, label, twist, u, speeds) && allOk;
       }
       this.setStatus(allOk ? "done-ok" : "done-bad",
         allOk ? "Every wheel and motion matches the configuration." : "Mismatch: see the rows marked in red (swapped motor leads or wiring, or a wrong gamma in the config).");
@@ -114,40 +117,65 @@ export class WheelCheck {
     }
   }
 
-  /** Holds `command` for RUN_MS, returns each wheel's mean measured speed after the ramp, then stops. */
-  async drive(command) {
+  /**
+   * Holds `command` for RUN_MS and returns each wheel's median measured speed
+   * over the samples in which the loop applied exactly the wheel speeds
+   * `target` (command_rad_s) for at least SETTLE_MS; then stops. A browser
+   * that stalls past the watchdog makes the loop drop the command: those
+   * samples are not judged, and the step is tried again (up to ATTEMPTS).
+   */
+  async drive(command, target) {
+    for (let attempt = 1; ; attempt++) {
+      const samples = await this.hold(command);
+      const tol = 0.02 * Math.max(...target.map(Math.abs));
+      let since = null;
+      const judged = samples.filter((t) => {
+        const onTarget = t.wheels.every((w, k) => Math.abs(w.command_rad_s - target[k]) <= tol);
+        if (!onTarget) since = null;
+        else if (since === null) since = t.time_s;
+        return onTarget && t.time_s - since >= SETTLE_MS / 1000;
+      });
+      await this.waitStill();
+      if (judged.length >= MIN_SAMPLES) return this.names.map((_, k) => median(judged.map((t) => t.wheels[k].measured_rad_s)));
+      if (attempt >= ATTEMPTS) throw new Aborted("the loop never held the command steadily (the page could not resend it in time, or it was refused)");
+    }
+  }
+
+  /** Sends `command` every RESEND_MS for RUN_MS; returns the telemetry received meanwhile. */
+  async hold(command) {
     this.check();
     const start = performance.now();
     this.samples = [];
     const msg = { ...command, id: "wheelcheck" };
-    while (performance.now() - start < RUN_MS) {
-      if (!this.conn.send(msg)) throw new Aborted("not connected");
-      await sleep(RESEND_MS);
-      this.check();
+    try {
+      while (performance.now() - start < RUN_MS) {
+        if (!this.conn.send(msg)) throw new Aborted("not connected");
+        await sleep(RESEND_MS);
+        this.check();
+      }
+      return this.samples;
+    } finally {
+      this.samples = null;
+      this.conn.send({ type: "stop", id: "wheelcheck-stop" });
     }
-    // Judge the samples after the ramp, by the loop's own clock.
-    const t0 = this.samples.length ? this.samples[0].time_s : 0;
-    const judged = this.samples.filter((t) => t.time_s >= t0 + SETTLE_MS / 1000);
-    this.samples = null;
-    this.conn.send({ type: "stop", id: "wheelcheck-stop" });
-    if (judged.length < 3) throw new Aborted("too little telemetry arrived");
-    const mean = this.names.map((_, k) => judged.reduce((a, t) => a + t.wheels[k].measured_rad_s, 0) / judged.length);
-    // Let the wheels stop before the next step.
-    const stopStart = performance.now();
-    while (performance.now() - stopStart < STOP_WAIT_MS) {
+  }
+
+  /** Lets the wheels stop before the next step. */
+  async waitStill() {
+    const start = performance.now();
+    while (performance.now() - start < STOP_WAIT_MS) {
       await sleep(50);
       this.check();
       const t = this.lastTelemetry;
-      if (t && t.wheels.every((w) => Math.abs(w.measured_rad_s) < 0.05)) break;
+      if (t && t.wheels.every((w) => Math.abs(w.measured_rad_s) < 0.05)) return;
     }
-    return mean;
   }
 
-  reportWheel(i, speed, mean) {
-    const moved = mean.map((m, k) => [m, k]).filter(([m]) => Math.abs(m) > MOVED_FRACTION * speed).map(([, k]) => k);
+  reportWheel(i, speed, speeds) {
+    const moved = speeds.map((m, k) => [m, k]).filter(([m]) => Math.abs(m) > MOVED_FRACTION * speed).map(([, k]) => k);
     let verdict, text;
     if (moved.length === 1 && moved[0] === i) {
-      verdict = mean[i] > 0 ? "ok" : "inverted";
+      verdict = speeds[i] > 0 ? "ok" : "inverted";
       text = verdict === "ok" ? "OK" : "inverted: turns backward (swap the motor leads or flip its sign)";
     } else if (moved.length === 0) {
       verdict = "no_motion";
@@ -164,7 +192,7 @@ export class WheelCheck {
     row.dataset.verdict = verdict;
     const cells = [`${i + 1} ${this.names[i]}`, `+${speed.toFixed(1)} rad/s`,
       moved.length ? moved.map((k) => `${k + 1}`).join(", ") : "none",
-      `${mean[i] >= 0 ? "+" : "−"}${Math.abs(mean[i]).toFixed(2)} rad/s`, text];
+      `${speeds[i] >= 0 ? "+" : "−"}${Math.abs(speeds[i]).toFixed(2)} rad/s`, text];
     cells.forEach((c, k) => {
       const td = document.createElement("td");
       td.textContent = c;
@@ -175,10 +203,10 @@ export class WheelCheck {
     return verdict === "ok";
   }
 
-  reportMotion(key, label, twist, expectedU, mean) {
+  reportMotion(key, label, twist, expectedU, speeds) {
     const top = Math.max(...expectedU.map(Math.abs));
     const expected = expectedU.map((u) => sign(u, 1e-6 * top));
-    const measured = mean.map((m, k) => sign(m, MOVED_FRACTION * Math.max(Math.abs(expectedU[k]), 0.1 * top)));
+    const measured = speeds.map((m, k) => sign(m, MOVED_FRACTION * Math.max(Math.abs(expectedU[k]), 0.1 * top)));
     const ok = expected.every((s, k) => s === measured[k]);
     const row = document.createElement("tr");
     row.dataset.motion = key;
@@ -196,6 +224,12 @@ export class WheelCheck {
     this.motionRows.append(row);
     return ok;
   }
+}
+
+function median(values) {
+  const v = [...values].sort((a, b) => a - b);
+  const m = v.length >> 1;
+  return v.length % 2 ? v[m] : (v[m - 1] + v[m]) / 2;
 }
 
 /** "all forward" or "1, 3 backward; 2, 4 forward" (wheel numbers from 1). */

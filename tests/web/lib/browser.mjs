@@ -29,9 +29,9 @@ export async function launch() {
   });
 }
 
-/** A new page (1400 x 1000) whose console errors and uncaught exceptions land in page.errors. */
-export async function openPage(browser, url) {
-  const context = await browser.newContext({ viewport: { width: 1400, height: 1000 }, deviceScaleFactor: 1 });
+/** A new page (1400 x 1000 unless told) whose console errors and uncaught exceptions land in page.errors. */
+export async function openPage(browser, url, viewport = { width: 1400, height: 1000 }) {
+  const context = await browser.newContext({ viewport, deviceScaleFactor: 1 });
   const page = await context.newPage();
   page.errors = [];
   page.on("console", (m) => { if (m.type() === "error") page.errors.push(`console: ${m.text()}`); });
@@ -54,8 +54,9 @@ export function shotOf(page, selector, name) {
   return page.locator(selector).screenshot({ path: join(ARTIFACTS, name) });
 }
 
-/** Center of an element, in page coordinates. */
+/** Center of an element in viewport coordinates (for page.mouse), scrolled into view first. */
 export async function center(page, selector) {
+  await page.locator(selector).scrollIntoViewIfNeeded();
   const b = await page.locator(selector).boundingBox();
   return { x: b.x + b.width / 2, y: b.y + b.height / 2, w: b.width, h: b.height };
 }

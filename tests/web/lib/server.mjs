@@ -7,12 +7,12 @@ import { spawn } from "node:child_process";
 import { mkdtempSync, readFileSync, rmSync, writeFileSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join } from "node:path";
+import { fileURLToPath } from "node:url";
 
-export const SOURCE_DIR = process.env.MECANUMD_SOURCE_DIR;
-export const BINARY = process.env.MECANUMD_BINARY;
-if (!SOURCE_DIR || !BINARY) {
-  throw new Error("MECANUMD_SOURCE_DIR and MECANUMD_BINARY must be set (ctest sets them; see tests/web/CMakeLists.txt)");
-}
+// ctest sets both (tests/web/CMakeLists.txt); by hand they default to this
+// checkout and its dev build.
+export const SOURCE_DIR = process.env.MECANUMD_SOURCE_DIR || fileURLToPath(new URL("../../..", import.meta.url));
+export const BINARY = process.env.MECANUMD_BINARY || join(SOURCE_DIR, "build/dev/server/mecanumd");
 
 const START_TIMEOUT_MS = 15000;
 
