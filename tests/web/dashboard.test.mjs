@@ -50,6 +50,17 @@ test("dragging the joystick moves the robot and releasing it stops it", async ()
   assert.deepEqual(page.errors, []);
 });
 
+test("dragging the rotation pad turns the robot left and releasing it stops it", async () => {
+  const r = await center(page, "#rotation");
+  await page.mouse.move(r.x, r.y);
+  await page.mouse.down();
+  await page.mouse.move(r.x - r.w / 3, r.y, { steps: 3 }); // left: counter-clockwise
+  const s = await server.waitForState((st) => st.mode === "moving" && st.twist.wz > 0.05, 5000, "rotation from the pad");
+  assert.ok(Math.hypot(s.twist.vx, s.twist.vy) < 1e-6, JSON.stringify(s.twist));
+  await page.mouse.up();
+  await server.waitForState(stoppedByPage, 3000, "the stop sent on release");
+});
+
 test("hiding the page stops the robot while the joystick is still held", async () => {
   const j = await center(page, "#joystick");
   await page.mouse.move(j.x, j.y);
@@ -144,21 +155,42 @@ test("a command beyond the limits shows k < 1 and the applied point on the regio
   assert.deepEqual(page.errors, []);
 });
 
-test("a live limit beyond what the server accepts shows the server's message next to the field", async () => {
-  const input = page.locator("#cfg-wheels-0-max_wheel_speed_rad_s");
+test("the limits show their envelope, and a change the server refuses shows its message next to the field", async () => {
+  const path = "/wheels/0/max_wheel_speed_rad_s";
+  const cell = `td[data-path="${path}"]`;
+  const msgText = () => page.textContent(`${cell} .field-msg`);
+  // Waits until `js` (an expression of m, the field's message element) holds.
+  const waitMsg = (js) =>
+    page.waitForFunction(`(() => { const m = document.querySelector(${JSON.stringify(`${cell} .field-msg`)}); return ${js}; })()`, null, { timeout: 3000 });
+  assert.equal((await page.textContent(`${cell} .env`)).trim(), "≤ 30");
+  assert.equal((await page.textContent('#config-limits tbody tr:nth-child(1) td.env')).trim(), "≥ 120");
+  assert.equal((await page.textContent('#config-limits tbody tr:nth-child(3) td.env')).trim(), "≤ 0.5");
+  const input = page.locator(`${cell} input`);
+
+  // Beyond the start-up envelope: 422 outside_envelope.
+  await input.fill("40");
+  await input.press("Enter");
+  await waitMsg("m.classList.contains('error')");
+  assert.equal(await page.getAttribute(`${cell} .field-msg`, "data-code"), "outside_envelope");
+  assert.match(await msgText(), /\/wheels\/0\/max_wheel_speed_rad_s must be at most 30/);
+  assert.equal(await page.getAttribute(`${cell} input`, "aria-invalid"), "true");
+  assert.equal((await server.get("/api/v1/config")).body.wheels[0].max_wheel_speed_rad_s, 30, "a refused patch changes nothing");
+  await shotOf(page, ".config-card", "limits-refused.png");
+
+  // Against the schema: 400 invalid_config.
   await input.fill("-5");
   await input.press("Enter");
-  const msg = page.locator('td[data-path="/wheels/0/max_wheel_speed_rad_s"] .field-msg');
-  await page.waitForFunction(() => document.querySelector('td[data-path="/wheels/0/max_wheel_speed_rad_s"] .field-msg').classList.contains("error"), null, { timeout: 3000 });
-  assert.match(await msg.textContent(), /max_wheel_speed_rad_s/);
-  const cfg = await server.get("/api/v1/config");
-  assert.equal(cfg.body.wheels[0].max_wheel_speed_rad_s, 30, "a refused patch changes nothing");
+  await waitMsg("m.dataset.code === 'invalid_config'");
+  assert.match(await msgText(), /max_wheel_speed_rad_s/);
+
+  // Within it: applied live.
   await input.fill("20");
   await input.press("Enter");
-  await page.waitForFunction(() => document.querySelector('td[data-path="/wheels/0/max_wheel_speed_rad_s"] .field-msg').textContent === "applied", null, { timeout: 3000 });
+  await waitMsg("m.textContent === 'applied'");
   assert.equal((await server.get("/api/v1/config")).body.wheels[0].max_wheel_speed_rad_s, 20);
   await server.waitForState((st) => st.wheels[0].limit_rad_s === 20, 3000, "the new limit in the telemetry");
   await input.fill("30");
   await input.press("Enter");
-  await page.waitForFunction(() => document.querySelector('td[data-path="/wheels/0/max_wheel_speed_rad_s"] .field-msg').textContent === "applied", null, { timeout: 3000 });
+  await waitMsg("m.textContent === 'applied'");
+  assert.deepEqual(page.errors.filter((e) => !/status of (400|422)/.test(e)), [], "only the refused PATCHes may log");
 });
