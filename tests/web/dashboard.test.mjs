@@ -32,7 +32,7 @@ test("the page loads with no console errors and shows live telemetry", async () 
   // uPlot drew every plot: 4 wheels + vx, vy, wz + k.
   assert.equal(await page.locator(".plot canvas").count(), 8);
   assert.equal(await page.locator("#config-limits tbody tr").count(), 3);
-  assert.equal(await page.locator("#config-wheels tbody tr").count(), 4);
+  assert.equal(await page.locator("#config-wheels tbody tr:not(.msg-row)").count(), 4);
   assert.deepEqual(page.errors, []);
 });
 
@@ -158,10 +158,11 @@ test("a command beyond the limits shows k < 1 and the applied point on the regio
 test("the limits show their envelope, and a change the server refuses shows its message next to the field", async () => {
   const path = "/wheels/0/max_wheel_speed_rad_s";
   const cell = `td[data-path="${path}"]`;
-  const msgText = () => page.textContent(`${cell} .field-msg`);
+  const msgSel = `.field-msg[data-for="${path}"]`;
+  const msgText = () => page.textContent(msgSel);
   // Waits until `js` (an expression of m, the field's message element) holds.
   const waitMsg = (js) =>
-    page.waitForFunction(`(() => { const m = document.querySelector(${JSON.stringify(`${cell} .field-msg`)}); return ${js}; })()`, null, { timeout: 3000 });
+    page.waitForFunction(`(() => { const m = document.querySelector(${JSON.stringify(msgSel)}); return ${js}; })()`, null, { timeout: 3000 });
   assert.equal((await page.textContent(`${cell} .env`)).trim(), "≤ 30");
   assert.equal((await page.textContent('#config-limits tbody tr:nth-child(1) td.env')).trim(), "≥ 120");
   assert.equal((await page.textContent('#config-limits tbody tr:nth-child(3) td.env')).trim(), "≤ 0.5");
@@ -171,7 +172,7 @@ test("the limits show their envelope, and a change the server refuses shows its 
   await input.fill("40");
   await input.press("Enter");
   await waitMsg("m.classList.contains('error')");
-  assert.equal(await page.getAttribute(`${cell} .field-msg`, "data-code"), "outside_envelope");
+  assert.equal(await page.getAttribute(msgSel, "data-code"), "outside_envelope");
   assert.match(await msgText(), /\/wheels\/0\/max_wheel_speed_rad_s must be at most 30/);
   assert.equal(await page.getAttribute(`${cell} input`, "aria-invalid"), "true");
   assert.equal((await server.get("/api/v1/config")).body.wheels[0].max_wheel_speed_rad_s, 30, "a refused patch changes nothing");

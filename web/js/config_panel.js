@@ -43,11 +43,18 @@ export class ConfigPanel extends EventTarget {
       tr.append(name, field.cell, envCell);
       return tr;
     }));
-    this.wheelsBody.replaceChildren(...config.wheels.map((w, i) => {
+    // Per wheel: a row of inputs, and under it a row for the server's messages
+    // (they are sentences; the input cells are narrow).
+    this.wheelsBody.replaceChildren(...config.wheels.flatMap((w, i) => {
       const tr = document.createElement("tr");
       const name = document.createElement("td");
       name.textContent = `${i + 1} ${w.name}`;
       tr.append(name);
+      const msgRow = document.createElement("tr");
+      msgRow.className = "msg-row";
+      const msgCell = document.createElement("td");
+      msgCell.colSpan = 1 + WHEEL_FIELDS.length;
+      msgRow.append(msgCell);
       for (const [key, label, bound] of WHEEL_FIELDS) {
         const envValue = env && env.wheels && env.wheels[i] ? env.wheels[i][key] : undefined;
         const wheels = config.wheels.map(() => ({}));
@@ -60,9 +67,10 @@ export class ConfigPanel extends EventTarget {
         hint.title = envTitle(envValue, bound);
         field.cell.insertBefore(hint, field.msg);
         field.cell.prepend(field.label);
+        msgCell.append(field.msg);
         tr.append(field.cell);
       }
-      return tr;
+      return [tr, msgRow];
     }));
   }
 
@@ -81,6 +89,7 @@ export class ConfigPanel extends EventTarget {
     input.value = String(value);
     const msg = document.createElement("span");
     msg.className = "field-msg msg";
+    msg.dataset.for = path;
     msg.setAttribute("role", "status");
     cell.append(input, msg);
     input.addEventListener("change", () => this.apply(input, msg, patchTemplate));
