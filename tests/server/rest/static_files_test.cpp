@@ -6,6 +6,8 @@
 
 #include <filesystem>
 #include <fstream>
+#include <tuple>
+#include <vector>
 
 namespace mecanumd::server_test {
 namespace {
@@ -21,6 +23,11 @@ class StaticFiles : public ::testing::Test {
     fs::create_directories(root_ / "js");
     std::ofstream(root_ / "index.html") << "<html>dashboard</html>";
     std::ofstream(root_ / "js" / "app.js") << "console.log('hi');";
+    // The dashboard's packages are served from web/node_modules, a few levels down.
+    fs::create_directories(root_ / "node_modules" / "uplot" / "dist");
+    std::ofstream(root_ / "node_modules" / "uplot" / "dist" / "uPlot.esm.js") << "export default 1;";
+    std::ofstream(root_ / "node_modules" / "uplot" / "dist" / "uPlot.min.css") << ".uplot{}";
+    std::ofstream(root_ / "js" / "mod.mjs") << "export const x = 1;";
     std::ofstream(dir / "secret.txt") << "outside the web root";
     fs::create_symlink(dir / "secret.txt", root_ / "leak.txt");  // symlink escaping the root
     fs::create_symlink("/etc", root_ / "etc");                    // directory symlink escaping the root
@@ -51,6 +58,22 @@ TEST_F(StaticFiles, FilesInSubdirectoriesGetTheirContentType) {
   ASSERT_TRUE(r);
   EXPECT_EQ(r->status, 200);
   EXPECT_EQ(r->get_header_value("Content-Type"), "text/javascript; charset=utf-8");
+}
+
+TEST_F(StaticFiles, ModulesAndStylesheetsDeepInTheTreeGetTheTypesBrowsersRequire) {
+  // A browser refuses an ES module served with a non-JavaScript type, and a
+  // stylesheet that is not text/css.
+  httplib::Client client = server_->Client();
+  for (const auto& [path, type, body] : std::vector<std::tuple<std::string, std::string, std::string>>{
+           {"/node_modules/uplot/dist/uPlot.esm.js", "text/javascript; charset=utf-8", "export default 1;"},
+           {"/node_modules/uplot/dist/uPlot.min.css", "text/css; charset=utf-8", ".uplot{}"},
+           {"/js/mod.mjs", "text/javascript; charset=utf-8", "export const x = 1;"}}) {
+    const auto r = client.Get(path);
+    ASSERT_TRUE(r) << path;
+    EXPECT_EQ(r->status, 200) << path;
+    EXPECT_EQ(r->get_header_value("Content-Type"), type) << path;
+    EXPECT_EQ(r->body, body) << path;
+  }
 }
 
 TEST_F(StaticFiles, NothingOutsideTheRootIsServed) {
