@@ -1,16 +1,33 @@
 #!/usr/bin/env bash
 # Installs the Debian packages mecanumd needs to build, test and benchmark.
+#   scripts/install-deps.sh            build, test and benchmark packages
+#   scripts/install-deps.sh build      only what compiling mecanumd needs (the Dockerfile's build stage)
+#   scripts/install-deps.sh deploy     everything, plus podman, debootstrap and systemd-analyze for
+#                                      the deploy tests (tests/deploy) and scripts/podman-build.sh
 # Idempotent: packages already present are not touched, and apt-get runs only
 # when something is missing. Needs root (or sudo) only when it has to install.
 set -euo pipefail
 
-PACKAGES=(
-  build-essential cmake ninja-build pkg-config git
-  libeigen3-dev libcpp-httplib-dev nlohmann-json3-dev libspdlog-dev libfmt-dev
-  libgtest-dev libgmock-dev libbenchmark-dev libboost-dev
+BUILD_PACKAGES=(
+  build-essential cmake ninja-build pkg-config
+  libeigen3-dev libcpp-httplib-dev nlohmann-json3-dev libspdlog-dev libfmt-dev libboost-dev
   libssl-dev zlib1g-dev libbrotli-dev
+)
+TEST_PACKAGES=(
+  git libgtest-dev libgmock-dev libbenchmark-dev
   curl rt-tests wrk procps
 )
+# runc: bookworm's crun refuses cgroup v1/v2 hybrid hosts; debootstrap makes the
+# debian:bookworm-slim base image where no registry is reachable; systemd has
+# systemd-analyze, which checks deploy/mecanumd.service.
+DEPLOY_PACKAGES=(podman runc netavark aardvark-dns iptables debootstrap systemd)
+
+case "${1:-}" in
+  "") PACKAGES=("${BUILD_PACKAGES[@]}" "${TEST_PACKAGES[@]}") ;;
+  build) PACKAGES=("${BUILD_PACKAGES[@]}") ;;
+  deploy) PACKAGES=("${BUILD_PACKAGES[@]}" "${TEST_PACKAGES[@]}" "${DEPLOY_PACKAGES[@]}") ;;
+  *) echo "usage: $0 [build|deploy]" >&2; exit 2 ;;
+esac
 
 missing=()
 for p in "${PACKAGES[@]}"; do
