@@ -192,7 +192,8 @@ RobotConfig ApplyOptions(RobotConfig config, const Options& o, const Environment
   if (!IsLoopback(config.server.bind) && !config.server.token && !config.server.allow_remote_without_token) {
     throw OptionsError("refusing to listen on " + config.server.bind +
                        " without an API token: anyone on the network could drive the robot. Set MECANUMD_TOKEN "
-                       "(or server.token), or pass --allow-remote-without-token");
+                       "(or server.token; in a container: run -e MECANUMD_TOKEN=..., or mount a file holding the token "
+                       "and set MECANUMD_TOKEN_FILE to its path), or pass --allow-remote-without-token");
   }
   return config;
 }

@@ -50,6 +50,10 @@ TEST(Startup, RemoteBindWithoutTokenIsRefused) {
   EXPECT_NE(r.exit_code, 0);
   EXPECT_EQ(Lines(r.output), 1u) << r.output;
   EXPECT_NE(r.output.find("refusing to listen on 0.0.0.0 without an API token"), std::string::npos) << r.output;
+  // It says how to pass the token, in a container too (where 0.0.0.0 is the default).
+  EXPECT_NE(r.output.find("Set MECANUMD_TOKEN"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("in a container: run -e MECANUMD_TOKEN=..."), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("MECANUMD_TOKEN_FILE"), std::string::npos) << r.output;
 }
 
 TEST(Startup, RemoteBindWithTokenOrExplicitOptOutStarts) {
