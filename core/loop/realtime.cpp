@@ -116,8 +116,13 @@ std::string RealtimeWarning(const RealtimeSettings& settings, const RealtimeOutc
     warning +=
         " To grant it: run as root, or give the binary CAP_SYS_NICE and CAP_IPC_LOCK "
         "(setcap cap_sys_nice,cap_ipc_lock+ep mecanumd), or set 'rtprio 99' and 'memlock unlimited' for the user "
-        "in /etc/security/limits.conf; in a container add --cap-add SYS_NICE --cap-add IPC_LOCK "
-        "--ulimit rtprio=99 --ulimit memlock=-1.";
+        "in /etc/security/limits.conf; in a container add";
+    // Name only the container flags for what was refused (docs/deploy.md).
+    if (!outcome.sched_fifo) {
+      warning += " --cap-add SYS_NICE (and on a cgroup v1 host a real-time budget: --cpu-rt-runtime)";
+    }
+    if (!outcome.memory_locked) warning += " --cap-add IPC_LOCK";
+    warning += ".";
   }
   return warning;
 }

@@ -29,6 +29,31 @@ TEST(RealtimeWarning, SaysWhatFailedAndHowToGrantIt) {
   EXPECT_NE(w.find("CAP_SYS_NICE"), std::string::npos) << w;
   EXPECT_NE(w.find("/etc/security/limits.conf"), std::string::npos) << w;
   EXPECT_NE(w.find("--cap-add SYS_NICE"), std::string::npos) << w;
+  EXPECT_NE(w.find("--cpu-rt-runtime"), std::string::npos) << w;
+  EXPECT_NE(w.find("--cap-add IPC_LOCK"), std::string::npos) << w;
+}
+
+TEST(RealtimeWarning, NamesOnlyTheContainerFlagOfWhatWasRefused) {
+  RealtimeSettings settings;
+  RealtimeOutcome no_fifo;
+  no_fifo.requested = true;
+  no_fifo.memory_locked = true;
+  no_fifo.sched_errno = EPERM;
+  const std::string w1 = RealtimeWarning(settings, no_fifo);
+  EXPECT_NE(w1.find("in a container add --cap-add SYS_NICE (and on a cgroup v1 host a real-time budget: --cpu-rt-runtime)."),
+            std::string::npos)
+      << w1;
+  EXPECT_EQ(w1.find("--cap-add IPC_LOCK"), std::string::npos) << w1;
+
+  RealtimeOutcome no_mlock;
+  no_mlock.requested = true;
+  no_mlock.sched_fifo = true;
+  no_mlock.mlock_errno = EPERM;
+  const std::string w2 = RealtimeWarning(settings, no_mlock);
+  EXPECT_NE(w2.find("in a container add --cap-add IPC_LOCK."), std::string::npos) << w2;
+  EXPECT_EQ(w2.find("--cap-add SYS_NICE"), std::string::npos) << w2;
+  EXPECT_EQ(w2.find("--cpu-rt-runtime"), std::string::npos) << w2;
+  EXPECT_EQ(w2.find("normal priority"), std::string::npos) << w2;
 }
 
 TEST(RealtimeWarning, IsEmptyWhenEverythingWasGrantedOrNothingAsked) {
