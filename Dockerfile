@@ -12,13 +12,17 @@ ARG JOBS=2
 WORKDIR /src
 # The package list first, so the apt layer is reused until it changes.
 COPY scripts/install-deps.sh scripts/install-deps.sh
-RUN scripts/install-deps.sh build
+RUN scripts/install-deps.sh build \
+ && apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends ccache
 # Only what the binary is built from: docs, tests and web/ changes do not rebuild it.
 COPY CMakeLists.txt CMakePresets.json ./
 COPY core core
 COPY server server
 COPY cli cli
-RUN cmake --preset release -DMECANUMD_BUILD_TESTS=OFF -DMECANUMD_BUILD_BENCH=OFF >/dev/null \
+# ccache in a build cache mount: a rebuild after a source change recompiles only
+# what changed (the layer cache alone would recompile everything).
+RUN --mount=type=cache,target=/root/.cache/ccache \
+    CMAKE_CXX_COMPILER_LAUNCHER=ccache cmake --preset release -DMECANUMD_BUILD_TESTS=OFF -DMECANUMD_BUILD_BENCH=OFF >/dev/null \
  && cmake --build --preset release -j "$JOBS" --target mecanumd \
  && strip build/release/server/mecanumd
 
