@@ -56,17 +56,17 @@ size_mb=$(( (size_bytes + 500000) / 1000000 ))
 echo "image size: ${size_mb} MB"
 [ "$size_mb" -lt 150 ] || fail "image is ${size_mb} MB, over the 150 MB target"
 
-missing=$("${PODMAN[@]}" run --rm "${PODMAN_RUN_LIMITS[@]}" --health-cmd none --entrypoint ldd "$IMAGE" /usr/local/bin/mecanumd 2>/dev/null | grep 'not found' || true)
+missing=$("${PODMAN[@]}" run --rm "${PODMAN_RUN_LIMITS[@]}" --entrypoint ldd "$IMAGE" /usr/local/bin/mecanumd 2>/dev/null | grep 'not found' || true)
 [ -z "$missing" ] || fail "shared libraries missing in the image: $missing"
 
 user=$("${PODMAN[@]}" image inspect -f '{{.Config.User}}' "$IMAGE")
-uid=$("${PODMAN[@]}" run --rm "${PODMAN_RUN_LIMITS[@]}" --health-cmd none --entrypoint id "$IMAGE" -u 2>/dev/null)
+uid=$("${PODMAN[@]}" run --rm "${PODMAN_RUN_LIMITS[@]}" --entrypoint id "$IMAGE" -u 2>/dev/null)
 echo "image user: $user (uid $uid)"
 [ -n "$user" ] && [ "$uid" != 0 ] || fail "the image runs as root (USER '$user', uid $uid)"
 
 # -------------------------------------------- no token on 0.0.0.0: refused
 set +e
-refused=$("${PODMAN[@]}" run --name "$CTR-refused" "${PODMAN_RUN_LIMITS[@]}" --health-cmd none "$IMAGE" 2>&1)
+refused=$("${PODMAN[@]}" run --name "$CTR-refused" "${PODMAN_RUN_LIMITS[@]}" "$IMAGE" 2>&1)
 refused_rc=$?
 set -e
 "${PODMAN[@]}" rm -f "$CTR-refused" >/dev/null 2>&1 || true
