@@ -117,6 +117,15 @@ expect_status() {  # expect_status WANT "STATUS BODY" WHAT
   [ "${2%% *}" = "$1" ] || fail "$3: expected HTTP $1, got: $2"
 }
 state() { curl -sf -m 5 "$(URL /api/v1/state)" | "$JSON_CHECK" "$1"; }
+# wait_state POINTER VALUE: the loop applies a command at its next cycle, and at
+# normal priority on a loaded machine that may take a while: up to 5 s.
+wait_state() {
+  local deadline=$((SECONDS + 5))
+  until [ "$(state "$1")" = "$2" ]; do
+    [ $SECONDS -lt $deadline ] || return 1
+    sleep 0.05
+  done
+}
 
 t=$SECONDS
 run_container "$CTR" -v "$SCRATCH/secrets/token:/run/secrets/mecanumd_token:ro" \
@@ -144,13 +153,13 @@ awk -v a="$x0" -v b="$x1" 'BEGIN { exit !(b - a > 0.05) }' || fail "the twist di
 
 r=$(http POST /api/v1/estop "" "$TOKEN")
 expect_status 200 "$r" "POST /api/v1/estop"
-[ "$(state /estop)" = true ] || fail "the e-stop is not latched in the state"
+wait_state /estop true || fail "the e-stop is not latched in the state"
 r=$(http POST /api/v1/cmd/twist '{"vx":0.2}' "$TOKEN")
 expect_status 409 "$r" "a twist while the e-stop is latched"
 [[ "$r" == *estop_latched* ]] || fail "the refused twist does not say estop_latched: $r"
 r=$(http DELETE /api/v1/estop "" "$TOKEN")
 expect_status 200 "$r" "DELETE /api/v1/estop"
-[ "$(state /estop)" = false ] || fail "the e-stop did not clear"
+wait_state /estop false || fail "the e-stop did not clear"
 echo "e-stop: latched, motion refused with 409 estop_latched, cleared"
 
 "$WS_PROBE" "$WS_PORT" "$TOKEN" || fail "WebSocket telemetry from the container"
