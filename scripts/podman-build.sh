@@ -116,7 +116,10 @@ build_image() {
     return 1
   fi
   new=$("${PODMAN[@]}" image inspect -f '{{.Id}}' "$image")
-  if [ -n "$old" ] && [ "$old" != "$new" ]; then "${PODMAN[@]}" rmi "$old" >/dev/null 2>&1 || true; fi
+  # Only if nothing else names it (rmi by id would untag another tag's image too).
+  if [ -n "$old" ] && [ "$old" != "$new" ] && [ "$("${PODMAN[@]}" image inspect -f '{{len .RepoTags}}' "$old" 2>/dev/null)" = 0 ]; then
+    "${PODMAN[@]}" rmi "$old" >/dev/null 2>&1 || true
+  fi
   echo "podman-build: built $image in $((SECONDS - t0)) s" >&2
 }
 
