@@ -34,13 +34,9 @@ TAG="$(basename "$ROOT" | tr -c 'a-z0-9_.\n-' '-')-$(printf '%s' "$ROOT" | sha1s
 IMAGE="localhost/mecanumd-test:$TAG"
 CTR="mecanumd-test-$TAG"
 SCRATCH=$(mktemp -d /tmp/mecanumd_container_XXXXXX)
-cleanup() {
-  for c in "$CTR" "$CTR-rt" "$CTR-refused"; do "${PODMAN[@]}" rm -f -t 2 "$c" >/dev/null 2>&1 || true; done
-  rm -rf "$SCRATCH"
-}
-trap cleanup EXIT
-cleanup_containers_only() { for c in "$CTR" "$CTR-rt" "$CTR-refused"; do "${PODMAN[@]}" rm -f -t 2 "$c" >/dev/null 2>&1 || true; done; }
-cleanup_containers_only   # leftovers of an interrupted run
+remove_containers() { for c in "$CTR" "$CTR-rt" "$CTR-refused"; do "${PODMAN[@]}" rm -f -t 2 "$c" >/dev/null 2>&1 || true; done; }
+trap 'remove_containers; rm -rf "$SCRATCH"' EXIT
+remove_containers   # leftovers of an interrupted run
 
 t=$SECONDS
 ensure_base_image || fail "could not make the debian:bookworm-slim base image"
