@@ -30,8 +30,9 @@ TEST(EventLogger, LogsLoopEventsByNameFromItsOwnThread) {
 
   ASSERT_TRUE(loop.TrySubmit(TwistCommand(0.5, 0.0, 0.0)));
   for (int i = 0; i < 10; ++i) loop.Step(0.001);
-  ASSERT_TRUE(loop.TrySubmit(SimpleCommand(CommandKind::kEStop)));
-  ASSERT_TRUE(loop.TrySubmit(TwistCommand(0.5, 0.0, 0.0)));  // rejected
+  ASSERT_TRUE(loop.TrySubmit(SimpleCommand(CommandKind::kEStop)));  // the latch, applied before the queue
+  ASSERT_TRUE(loop.TrySubmit(TwistCommand(0.5, 0.0, 0.0)));           // rejected: the e-stop is latched
+  loop.Step(0.001);
   ASSERT_TRUE(loop.TrySubmit(SimpleCommand(CommandKind::kEStopClear)));
   for (int i = 0; i < 10; ++i) loop.Step(0.001);
   made.drive->InjectFault(WheelIndex{2}, DriveFault::kDriveError);

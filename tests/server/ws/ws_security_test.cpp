@@ -85,8 +85,9 @@ TEST(WsSecurity, FloodingClientIsRateLimitedAndCannotDelayAnEStop) {
   ASSERT_EQ(operator_client.Connect(server.ws_port()), 101);
   ASSERT_TRUE(operator_client.NextOfType("hello"));
 
-  // Far more twists than the loop drains or the budget allows, as fast as the socket takes them.
-  for (int i = 0; i < 600; ++i) flooder.SendJson({{"type", "twist"}, {"vx", 0.3}, {"id", i}});
+  // Far more twists than the budget allows, as fast as the socket takes them (fewer than the 256 unsent
+  // replies after which the server closes a client that does not keep up).
+  for (int i = 0; i < 200; ++i) flooder.SendJson({{"type", "twist"}, {"vx", 0.3}, {"id", i}});
   operator_client.SendJson({{"type", "estop"}, {"id", "stop-now"}});
   const auto ack = operator_client.NextReply(5s);
   ASSERT_TRUE(ack);
