@@ -16,7 +16,8 @@ add_library(mecanumd_config STATIC
 )
 target_link_libraries(mecanumd_config PUBLIC mecanumd_kinematics nlohmann_json::nlohmann_json)
 
-# The control loop and drives are added by core/loop and core/drive.
+# The drives (core/drive) and the control loop (core/loop).
+add_subdirectory(drive)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/loop/CMakeLists.txt)
   add_subdirectory(loop)
 endif()

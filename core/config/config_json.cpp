@@ -1,5 +1,8 @@
 #include "core/config/config_json.hpp"
 
+#include "core/drive/can/bus_load.hpp"
+#include "core/drive/drive_kinds.hpp"
+
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -225,6 +228,97 @@ void ReadInvertedWheels(ObjectReader& r, const std::vector<WheelSpec>& wheels, s
   }
 }
 
+// /drive/socketcan: the bus, the protocol and one entry per wheel; then the
+// bus-load rule (frames/s x worst-case frame bits <= 80% of the bitrate).
+void ReadSocketCan(ObjectReader& d, RobotConfig& c) {
+  ObjectReader s(d.Raw("socketcan"), "/drive/socketcan", d.source());
+  SocketCanSettings& sc = c.drive.socketcan;
+  s.String("interface", sc.interface);
+  if (sc.interface.empty() || sc.interface.size() > 15) {
+    s.Fail("/drive/socketcan/interface", "must be a network interface name of 1 to 15 characters" + Got(json(sc.interface)));
+  }
+  s.Integer("bitrate", sc.bitrate, 10000, 1000000);
+  s.Number("can_rate_hz", sc.can_rate_hz, 0, 5000, true);
+  std::string protocol = sc.protocol == CanProtocol::kOdrive ? "odrive" : "cia402";
+  s.String("protocol", protocol);
+  if (protocol == "odrive") sc.protocol = CanProtocol::kOdrive;
+  else if (protocol == "cia402") sc.protocol = CanProtocol::kCia402;
+  else s.Fail("/drive/socketcan/protocol", "must be \"odrive\" or \"cia402\"" + Got(json(protocol)));
+  std::string firmware = sc.odrive_firmware == OdriveFirmware::k05 ? "0.5" : "0.6";
+  s.String("odrive_firmware", firmware);
+  if (firmware == "0.5") sc.odrive_firmware = OdriveFirmware::k05;
+  else if (firmware == "0.6") sc.odrive_firmware = OdriveFirmware::k06;
+  else s.Fail("/drive/socketcan/odrive_firmware", "must be \"0.5\" (ODrive v3, 0.5.x) or \"0.6\" (0.6.x)" + Got(json(firmware)));
+  s.Bool("odrive_vel_ramp", sc.odrive_vel_ramp);
+  s.Bool("odrive_request_encoder", sc.odrive_request_encoder);
+  s.Number("heartbeat_period_s", sc.heartbeat_period_s, 0.001, 10);
+  s.Integer("heartbeat_lost_periods", sc.heartbeat_lost_periods, 2, 100);
+  s.Integer("stale_feedback_cycles", sc.stale_feedback_cycles, 1, 1000);
+  s.Number("drive_watchdog_s", sc.drive_watchdog_s, 0.001, 60);
+  s.Integer("controller_node_id", sc.controller_node_id, 1, 127);
+  s.Number("controller_heartbeat_s", sc.controller_heartbeat_s, 0.001, 10);
+  s.Number("startup_timeout_s", sc.startup_timeout_s, 0, 600, true);
+  s.Number("reset_timeout_s", sc.reset_timeout_s, 0, 600, true);
+  s.Integer("max_tx_failure_cycles", sc.max_tx_failure_cycles, 1, 100000);
+  s.Number("standstill_rad_s", sc.standstill_rad_s, 0, 1000, true);
+  if (!s.Has("wheels")) s.Fail("/drive/socketcan/wheels", "is required (one entry per wheel, in /wheels order)");
+  const json& wheels = s.Raw("wheels");
+  if (!wheels.is_array() || wheels.size() != c.wheels.size()) {
+    s.Fail("/drive/socketcan/wheels", "must be an array with one entry per wheel (" + std::to_string(c.wheels.size()) +
+                                          "), in /wheels order" + Got(wheels));
+  }
+  const int max_node = sc.protocol == CanProtocol::kOdrive ? 63 : 127;
+  const int min_node = sc.protocol == CanProtocol::kOdrive ? 0 : 1;
+  sc.wheels.assign(wheels.size(), CanWheelSettings{});
+  for (std::size_t i = 0; i < wheels.size(); ++i) {
+    const std::string path = "/drive/socketcan/wheels/" + std::to_string(i);
+    ObjectReader w(wheels[i], path, d.source());
+    CanWheelSettings& cw = sc.wheels[i];
+    if (!w.Has("node_id")) w.Fail(path + "/node_id", "is required");
+    w.Integer("node_id", cw.node_id, min_node, max_node);
+    w.Number("gear_ratio", cw.gear_ratio, 0, 1e6, true);
+    w.Integer("direction", cw.direction, -1, 1);
+    if (cw.direction == 0) w.Fail(path + "/direction", "must be 1 or -1 (got 0)");
+    w.Number("velocity_units_per_turn_s", cw.velocity_units_per_turn_s, 0, 1e9, true);
+    w.Number("counts_per_turn", cw.counts_per_turn, 0, 1e9, true);
+    w.Finish();
+    for (std::size_t k = 0; k < i; ++k) {
+      if (sc.wheels[k].node_id == cw.node_id) {
+        w.Fail(path + "/node_id", "must differ from every other wheel's (wheel " + std::to_string(k) + " has " +
+                                      std::to_string(cw.node_id) + ")");
+      }
+    }
+    if (sc.protocol == CanProtocol::kCia402 && cw.node_id == sc.controller_node_id) {
+      w.Fail(path + "/node_id", "must differ from /drive/socketcan/controller_node_id (" +
+                                    std::to_string(sc.controller_node_id) + ")");
+    }
+  }
+  s.Finish();
+  if (c.drive.kind != "socketcan") return;
+  const double ratio = c.loop.rate_hz / sc.can_rate_hz;
+  if (std::abs(ratio - std::round(ratio)) > 1e-9 || std::round(ratio) < 1) {
+    std::ostringstream os;
+    os << "must divide /loop/rate_hz (" << c.loop.rate_hz << ") a whole number of times (got " << sc.can_rate_hz << ")";
+    s.Fail("/drive/socketcan/can_rate_hz", os.str());
+  }
+  if (sc.controller_heartbeat_s < 1.0 / sc.can_rate_hz - 1e-12 || 2 * sc.controller_heartbeat_s >= sc.drive_watchdog_s) {
+    std::ostringstream os;
+    os << "the drives' watchdog must be more than twice /drive/socketcan/controller_heartbeat_s ("
+       << sc.controller_heartbeat_s << " s), itself at least one CAN period, so that one lost heartbeat does not stop the robot (got "
+       << sc.drive_watchdog_s << " s)";
+    s.Fail("/drive/socketcan/drive_watchdog_s", os.str());
+  }
+  const can::BusLoad load = can::ComputeBusLoad(sc, c.wheels.size());
+  if (load.load > can::kMaxBusLoad) {
+    std::ostringstream os;
+    os.setf(std::ios::fixed);
+    os.precision(1);
+    os << "bus load " << load.load * 100 << "% exceeds 80% (" << load.frames_per_s << " frames/s, " << load.bits_per_s / 1000
+       << " kbit/s worst case on a " << sc.bitrate / 1000 << " kbit/s bus): lower can_rate_hz or raise the bitrate";
+    s.Fail("/drive/socketcan/can_rate_hz", os.str());
+  }
+}
+
 void Validate(const RobotConfig& c, const std::string& source) {
   try {
     ValidateLayout(c.wheels);
@@ -291,7 +385,9 @@ RobotConfig ConfigFromJson(const json& j, const std::string& source) {
   if (top.Has("drive")) {
     ObjectReader d(top.Raw("drive"), "/drive", source);
     d.String("kind", c.drive.kind);
-    if (c.drive.kind != "sim") d.Fail("/drive/kind", "must be \"sim\" (got \"" + c.drive.kind + "\")");
+    if (!FindDriveKind(c.drive.kind)) d.Fail("/drive/kind", "must be one of " + DriveKindList() + " (got \"" + c.drive.kind + "\")");
+    if (d.Has("socketcan")) ReadSocketCan(d, c);
+    if (c.drive.kind == "socketcan" && !d.Has("socketcan")) d.Fail("/drive/socketcan", "is required when /drive/kind is \"socketcan\"");
     if (d.Has("sim")) {
       ObjectReader s(d.Raw("sim"), "/drive/sim", source);
       s.Number("time_constant_s", c.drive.sim.time_constant_s, 0, 10);
@@ -411,6 +507,44 @@ RobotConfig LoadConfigFile(const std::string& path) {
   return ConfigFromJson(j, path);
 }
 
+namespace {
+
+json DriveToJson(const RobotConfig& c, const json& sim) {
+  json drive = {{"kind", c.drive.kind}, {"sim", sim}};
+  // Shown when the backend is SocketCAN or the config set it.
+  const SocketCanSettings& sc = c.drive.socketcan;
+  if (c.drive.kind != "socketcan" && sc.wheels.empty()) return drive;
+  json wheels = json::array();
+  for (const CanWheelSettings& w : sc.wheels) {
+    wheels.push_back({{"node_id", w.node_id},
+                      {"gear_ratio", w.gear_ratio},
+                      {"direction", w.direction},
+                      {"velocity_units_per_turn_s", w.velocity_units_per_turn_s},
+                      {"counts_per_turn", w.counts_per_turn}});
+  }
+  drive["socketcan"] = {{"interface", sc.interface},
+                        {"bitrate", sc.bitrate},
+                        {"can_rate_hz", sc.can_rate_hz},
+                        {"protocol", sc.protocol == CanProtocol::kOdrive ? "odrive" : "cia402"},
+                        {"odrive_firmware", sc.odrive_firmware == OdriveFirmware::k05 ? "0.5" : "0.6"},
+                        {"odrive_vel_ramp", sc.odrive_vel_ramp},
+                        {"odrive_request_encoder", sc.odrive_request_encoder},
+                        {"heartbeat_period_s", sc.heartbeat_period_s},
+                        {"heartbeat_lost_periods", sc.heartbeat_lost_periods},
+                        {"stale_feedback_cycles", sc.stale_feedback_cycles},
+                        {"drive_watchdog_s", sc.drive_watchdog_s},
+                        {"controller_node_id", sc.controller_node_id},
+                        {"controller_heartbeat_s", sc.controller_heartbeat_s},
+                        {"startup_timeout_s", sc.startup_timeout_s},
+                        {"reset_timeout_s", sc.reset_timeout_s},
+                        {"max_tx_failure_cycles", sc.max_tx_failure_cycles},
+                        {"standstill_rad_s", sc.standstill_rad_s},
+                        {"wheels", wheels}};
+  return drive;
+}
+
+}  // namespace
+
 json ConfigToJson(const RobotConfig& c) {
   json wheels = json::array();
   for (std::size_t i = 0; i < c.wheels.size(); ++i) {
@@ -456,9 +590,7 @@ json ConfigToJson(const RobotConfig& c) {
         {"estop_decel_rad_s2", c.limits.estop_decel_rad_s2},
         {"watchdog_s", c.limits.watchdog_s}}},
       {"loop", {{"rate_hz", c.loop.rate_hz}, {"realtime", rt}}},
-      {"drive",
-       {{"kind", c.drive.kind},
-        {"sim", sim}}},
+      {"drive", DriveToJson(c, sim)},
       // The token is a secret: the effective config says only whether one is set.
       {"server",
        {{"bind", c.server.bind},

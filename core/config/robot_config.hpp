@@ -73,9 +73,46 @@ struct SimDriveSettings {
   bool operator==(const SimDriveSettings&) const = default;
 };
 
+enum class CanProtocol : std::uint8_t { kOdrive, kCia402 };
+enum class OdriveFirmware : std::uint8_t { k05, k06 };
+
+/// One wheel's drive on the CAN bus (/drive/socketcan/wheels/i, in /wheels order).
+struct CanWheelSettings {
+  int node_id{1};                          ///< ODrive 0..63, CiA 402 1..127
+  double gear_ratio{1.0};                  ///< motor turns per wheel turn, > 0
+  int direction{1};                        ///< +1, or -1 for a motor mounted mirrored
+  double velocity_units_per_turn_s{1.0};   ///< CiA 402: device velocity units per motor turn/s
+  double counts_per_turn{1.0};             ///< CiA 402: position units per motor turn
+  bool operator==(const CanWheelSettings&) const = default;
+};
+
+/// The SocketCAN backend (/drive/socketcan). See docs/socketcan.md.
+struct SocketCanSettings {
+  std::string interface{"can0"};
+  int bitrate{1000000};                    ///< bit/s, for the bus-load check
+  double can_rate_hz{100.0};               ///< CAN I/O rate; loop.rate_hz / can_rate_hz must be a whole number
+  CanProtocol protocol{CanProtocol::kOdrive};
+  OdriveFirmware odrive_firmware{OdriveFirmware::k06};
+  bool odrive_vel_ramp{false};             ///< input mode VEL_RAMP instead of PASSTHROUGH
+  bool odrive_request_encoder{false};      ///< RTR Get_Encoder_Estimates each CAN cycle (else the ODrive's cyclic message)
+  double heartbeat_period_s{0.1};          ///< the drives' heartbeat period
+  int heartbeat_lost_periods{3};           ///< heartbeat lost after this many periods
+  int stale_feedback_cycles{3};            ///< feedback stale after this many CAN cycles
+  double drive_watchdog_s{0.3};            ///< drive-side stop after controller silence (CiA 402 consumer; ODrive watchdog_timeout to set)
+  int controller_node_id{127};             ///< CiA 402: the controller's heartbeat node id
+  double controller_heartbeat_s{0.05};     ///< CiA 402: the controller's heartbeat period
+  double startup_timeout_s{5.0};           ///< configure + enable, all drives
+  double reset_timeout_s{5.0};             ///< a fault reset
+  int max_tx_failure_cycles{10};           ///< consecutive CAN cycles with a frame not queued -> fault
+  double standstill_rad_s{0.05};           ///< shutdown waits for |wheel speed| below this
+  std::vector<CanWheelSettings> wheels;    ///< one per /wheels entry
+  bool operator==(const SocketCanSettings&) const = default;
+};
+
 struct DriveSettings {
-  std::string kind{"sim"};  ///< "sim" (later "socketcan")
+  std::string kind{"sim"};  ///< one of kDriveKinds (core/drive/drive_kinds.hpp)
   SimDriveSettings sim;
+  SocketCanSettings socketcan;
   bool operator==(const DriveSettings&) const = default;
 };
 

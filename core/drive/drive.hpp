@@ -57,8 +57,17 @@ class Drive {
   virtual DriveStatus Read(DriveFeedback& feedback, double time_s, double period_s) = 0;
 
   /// On the loop (RT-safe): tries to clear latched drive faults. Returns true
-  /// if no fault remains.
+  /// if no fault remains. A drive whose reset takes time (real drives confirm
+  /// by their next heartbeat) starts it, returns false and reports
+  /// fault_reset_pending() until it has completed or failed.
   virtual bool ClearFaults() = 0;
+
+  /// On the loop (RT-safe): a reset started by ClearFaults() is still running.
+  [[nodiscard]] virtual bool fault_reset_pending() const { return false; }
+
+  /// The feedback's position_rad comes from encoders (odometry may integrate
+  /// position deltas); false: positions are integrated speeds.
+  [[nodiscard]] virtual bool reports_positions() const { return false; }
 
   /// Off the loop: commands zero, disables, and waits at most `timeout` for
   /// the drive to confirm. Returns true if it confirmed.

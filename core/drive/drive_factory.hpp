@@ -8,7 +8,7 @@
 
 namespace mecanumd {
 
-/// Creates the drive named by config.drive.kind ("sim" for now). Throws
+/// Creates the drive named by config.drive.kind (one of kDriveKinds). Throws
 /// std::invalid_argument naming the field and the known kinds otherwise. Not RT.
 [[nodiscard]] std::unique_ptr<Drive> MakeDrive(const RobotConfig& config);
 

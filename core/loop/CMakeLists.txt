@@ -1,4 +1,4 @@
-# The control loop (core/loop) and the drives (core/drive). The loop library
+# The control loop (core/loop); the drives are mecanumd_drive (core/drive). The loop library
 # itself links no logging library: the real-time path never logs.
 add_library(mecanumd_loop STATIC
   command.cpp
@@ -8,10 +8,8 @@ add_library(mecanumd_loop STATIC
   controller.cpp
   realtime.cpp
   control_loop.cpp
-  ../drive/sim_drive.cpp
-  ../drive/drive_factory.cpp
 )
-target_link_libraries(mecanumd_loop PUBLIC mecanumd_kinematics mecanumd_config Threads::Threads)
+target_link_libraries(mecanumd_loop PUBLIC mecanumd_drive mecanumd_kinematics mecanumd_config Threads::Threads)
 
 # Optional helper for the server: a thread that drains the loop's events and
 # logs them with spdlog, rate-limiting overrun messages.

@@ -288,15 +288,16 @@ TEST(DriveFactory, MakesTheSimulatedDriveForKindSim) {
 
 TEST(DriveFactory, UnknownKindNamesTheFieldAndTheKnownKinds) {
   RobotConfig config = testing::PaperConfig();
-  config.drive.kind = "socketcan";
+  config.drive.kind = "canbus";
   try {
     (void)MakeDrive(config);
     FAIL() << "no exception";
   } catch (const std::invalid_argument& e) {
     const std::string message = e.what();
     EXPECT_NE(message.find("/drive/kind"), std::string::npos) << message;
-    EXPECT_NE(message.find("sim"), std::string::npos) << message;
-    EXPECT_NE(message.find("socketcan"), std::string::npos) << message;
+    EXPECT_NE(message.find("\"sim\""), std::string::npos) << message;
+    EXPECT_NE(message.find("\"socketcan\""), std::string::npos) << message;
+    EXPECT_NE(message.find("canbus"), std::string::npos) << message;
   }
 }
 
