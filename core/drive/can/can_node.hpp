@@ -9,6 +9,7 @@
 #include "core/drive/can/wheel_scale.hpp"
 #include "core/drive/drive.hpp"
 
+#include <cmath>
 #include <cstdint>
 
 namespace mecanumd::can {
@@ -111,6 +112,8 @@ class CanNode {
   /// A new feedback sample in motor units; position may be absent.
   void NoteSpeed(double wheel_rad_s, double now_s);
   void NotePosition(double wheel_rad_delta, double now_s);
+  /// The first position sample: the wheel angle starts at the encoder's.
+  void StartPosition(double wheel_rad) { position_rad_ = std::isfinite(wheel_rad) ? wheel_rad : 0.0; }
   [[nodiscard]] bool HeartbeatSince(double t) const { return last_heartbeat_s_ >= t; }
 
   const std::uint8_t node_id_;

@@ -94,6 +94,8 @@ void Cia402Node::OnFrame(const Frame& f, double now_s) {
     if (have_position_) {
       const auto delta = static_cast<std::int32_t>(static_cast<std::uint32_t>(*p) - static_cast<std::uint32_t>(last_position_));
       NotePosition(scale_.DeviceCountsToWheelRad(delta), now_s);
+    } else {
+      StartPosition(scale_.DeviceCountsToWheelRad(*p));
     }
     last_position_ = *p;
     have_position_ = true;

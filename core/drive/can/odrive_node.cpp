@@ -69,7 +69,11 @@ void OdriveNode::OnFrame(const Frame& f, double now_s) {
       const auto e = odrive::DecodeEncoderEstimates(f);
       if (!e) return;
       NoteSpeed(scale_.MotorTurnsToWheelRad(e->vel_turns_s), now_s);
-      if (have_position_) NotePosition(scale_.MotorTurnsToWheelRad(static_cast<double>(e->pos_turns) - last_pos_turns_), now_s);
+      if (have_position_) {
+        NotePosition(scale_.MotorTurnsToWheelRad(static_cast<double>(e->pos_turns) - last_pos_turns_), now_s);
+      } else {
+        StartPosition(scale_.MotorTurnsToWheelRad(e->pos_turns));
+      }
       last_pos_turns_ = e->pos_turns;
       have_position_ = true;
       return;

@@ -21,7 +21,8 @@ struct WheelScale {
 
   [[nodiscard]] double MotorTurnsPerWheelRad() const { return gear_ratio * direction / (2.0 * std::numbers::pi); }
 
-  [[nodiscard]] double WheelRadSToMotorTurnsS(double wheel_rad_s) const { return wheel_rad_s * MotorTurnsPerWheelRad(); }
+  /// "+ 0.0" turns -0.0 (zero on a mirrored motor) into +0.0: zero is always 00 00 00 00 on the wire.
+  [[nodiscard]] double WheelRadSToMotorTurnsS(double wheel_rad_s) const { return wheel_rad_s * MotorTurnsPerWheelRad() + 0.0; }
   [[nodiscard]] double MotorTurnsToWheelRad(double motor_turns) const { return motor_turns / MotorTurnsPerWheelRad(); }
 
   /// CiA 402 target velocity: rounded to the nearest device unit, saturated to i32.
