@@ -20,7 +20,8 @@ json TelemetryToJson(const Telemetry& t, const ChassisKinematics& kin, std::stri
                       {"measured_rad_s", w.measured_rad_s},
                       {"position_rad", w.position_rad},
                       {"limit_rad_s", w.limit_rad_s},
-                      {"fault", NullableString(DriveFaultName(w.fault))}});
+                      {"fault", NullableString(DriveFaultName(w.fault))},
+                      {"fault_detail", w.fault_detail != nullptr ? json(w.fault_detail) : json(nullptr)}});
   }
   const char* kind = t.command_kind == ActiveCommand::kTwist    ? "twist"
                      : t.command_kind == ActiveCommand::kWheels ? "wheels"
@@ -51,6 +52,8 @@ json TelemetryToJson(const Telemetry& t, const ChassisKinematics& kin, std::stri
       {"wheels", wheels},
       {"measured_twist", TwistToJson(t.measured_twist)},
       {"pose", {{"x", t.pose.x_m}, {"y", t.pose.y_m}, {"theta", t.pose.theta_rad}}},
+      {"odometry_source", t.odometry_source == OdometrySource::kWheelPositions ? "wheel_positions" : "wheel_speeds"},
+      {"fault_reset_pending", t.fault_reset_pending},
       {"loop",
        {{"rate_hz", t.loop.rate_hz},
         {"cycles", t.loop.cycles},

@@ -35,6 +35,8 @@ struct DriveFeedback {
   std::array<double, kMaxWheels> speed_rad_s{};     ///< measured, signed
   std::array<double, kMaxWheels> position_rad{};    ///< accumulated encoder angle
   std::array<DriveFault, kMaxWheels> fault{};
+  /// Optional finer reason per wheel (a static string such as "heartbeat_lost"), or nullptr.
+  std::array<const char*, kMaxWheels> fault_detail{};
 };
 
 class Drive {

@@ -298,12 +298,16 @@ DriveStatus SocketCanDrive::Read(DriveFeedback& feedback, double time_s, double 
     if (f == DriveFault::kNone && n.phase() != NodePhase::kEnabled) f = reset_fault_[i] != DriveFault::kNone ? reset_fault_[i] : DriveFault::kCommTimeout;
     if (f == DriveFault::kNone) reset_fault_[i] = DriveFault::kNone;
     feedback.fault[i] = f;
+    feedback.fault_detail[i] = n.fault() != NodeFault::kNone ? can::NodeFaultName(n.fault())
+                               : f != DriveFault::kNone       ? "reset_pending"
+                                                              : nullptr;
     fault = fault || f != DriveFault::kNone;
   }
   for (std::size_t i = wheel_count_; i < kMaxWheels; ++i) {
     feedback.speed_rad_s[i] = 0.0;
     feedback.position_rad[i] = 0.0;
     feedback.fault[i] = DriveFault::kNone;
+    feedback.fault_detail[i] = nullptr;
   }
   return fault ? DriveStatus::kFault : DriveStatus::kOk;
 }

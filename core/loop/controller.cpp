@@ -22,6 +22,7 @@ Controller::Controller(const ChassisKinematics& kinematics, Drive& drive, const 
       events_(events),
       wheel_count_(static_cast<Eigen::Index>(kinematics.wheel_count())),
       limits_(limits),
+      use_positions_(drive.reports_positions()),
       command_rad_s_(WheelVector::Zero(static_cast<Eigen::Index>(kinematics.wheel_count()))) {
   feedback_.wheel_count = static_cast<std::uint8_t>(wheel_count_);
   for (std::size_t i = 0; i < kMaxWheels; ++i) {
@@ -138,11 +139,9 @@ void Controller::Handle(const Command& command, double time_s) {
     case CommandKind::kFaultClear: {
       const bool clear = drive_.ClearFaults();
       if (fault_ && clear) {
-        fault_ = false;
-        fault_wheel_ = -1;
-        fault_kind_ = DriveFault::kNone;
-        reason_ = Reason::kNone;
-        Emit(LoopEventKind::kFaultCleared, time_s);
+        ClearFault(time_s);
+      } else if (fault_ && drive_.fault_reset_pending()) {
+        reset_pending_ = true;  // Cycle() leaves fault mode when the drive has finished
       }
       return;
     }
@@ -193,7 +192,29 @@ void Controller::LatchFault(const DriveFeedback& feedback, double time_s) {
   Emit(LoopEventKind::kDriveFault, time_s, fault_wheel_, fault_kind_);
 }
 
+void Controller::ClearFault(double time_s) {
+  fault_ = false;
+  reset_pending_ = false;
+  fault_wheel_ = -1;
+  fault_kind_ = DriveFault::kNone;
+  reason_ = Reason::kNone;
+  Emit(LoopEventKind::kFaultCleared, time_s);
+}
+
 void Controller::Cycle(double time_s, double dt_s, Telemetry& out) {
+  // Read first: this cycle's command is computed from this cycle's feedback.
+  const DriveStatus read_status = drive_.Read(feedback_, time_s, dt_s);
+  const bool invalid_feedback = CheckFeedback();
+  bool drive_fault = invalid_feedback || read_status == DriveStatus::kFault;
+  for (Eigen::Index i = 0; i < wheel_count_; ++i) {
+    drive_fault = drive_fault || feedback_.fault[static_cast<std::size_t>(i)] != DriveFault::kNone;
+  }
+  if (reset_pending_ && !drive_.fault_reset_pending()) {
+    reset_pending_ = false;  // finished: clear if it worked, else the fault stays
+    if (fault_ && !drive_fault) ClearFault(time_s);
+  }
+  if (drive_fault && !fault_) LatchFault(feedback_, time_s);  // zeroed below, in this very cycle
+
   // Watchdog: a motion command holds for watchdog_s after it arrived.
   if (motion_ && time_s - motion_->received_s >= limits_.motion.watchdog_s) {
     motion_.reset();
@@ -228,27 +249,31 @@ void Controller::Cycle(double time_s, double dt_s, Telemetry& out) {
     command_rad_s_ = limited.wheel_speed_rad_s;
     if (fault_) command_rad_s_.setZero();
   }
-
-  const DriveStatus write_status = drive_.Write(command_rad_s_, time_s, dt_s);
-  const DriveStatus read_status = drive_.Read(feedback_, time_s, dt_s);
-  backend_ok_ = write_status == DriveStatus::kOk && read_status == DriveStatus::kOk;
   // A drive that is not ready does not move: hold the ramp at zero, so that it
   // ramps up again when the drive comes back instead of getting a step.
-  if (write_status == DriveStatus::kInactive || read_status == DriveStatus::kInactive) command_rad_s_.setZero();
-  const bool invalid_feedback = CheckFeedback();
-  bool drive_fault = invalid_feedback || write_status == DriveStatus::kFault || read_status == DriveStatus::kFault;
-  for (Eigen::Index i = 0; i < wheel_count_; ++i) {
-    drive_fault = drive_fault || feedback_.fault[static_cast<std::size_t>(i)] != DriveFault::kNone;
-  }
-  if (drive_fault && !fault_) {
-    LatchFault(feedback_, time_s);
-    // Zero at once, in this very cycle, rather than one period later.
-    command_rad_s_.setZero();
-    drive_.Write(command_rad_s_, time_s, dt_s);
-  }
+  if (read_status == DriveStatus::kInactive) command_rad_s_.setZero();
+
+  const DriveStatus write_status = drive_.Write(command_rad_s_, time_s, dt_s);
+  backend_ok_ = write_status == DriveStatus::kOk && read_status == DriveStatus::kOk;
+  if (write_status == DriveStatus::kInactive) command_rad_s_.setZero();
+  // A fault found while writing (e.g. the TX queue stays full) is latched by
+  // the next Read, which names the wheel; the drive zeroes its wheels itself.
 
   measured_twist_ = kinematics_.Forward(FromArray(feedback_.speed_rad_s, wheel_count_)).twist;
-  odometry_.Update(measured_twist_, dt_s);
+  if (use_positions_) {
+    // Encoders: the wheels' angle change over the cycle, not speed x dt.
+    WheelVector delta_rad = WheelVector::Zero(wheel_count_);
+    for (Eigen::Index i = 0; i < wheel_count_; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      if (have_positions_) delta_rad[i] = feedback_.position_rad[k] - previous_position_rad_[k];
+      previous_position_rad_[k] = feedback_.position_rad[k];
+    }
+    have_positions_ = true;
+    const BodyTwist moved = kinematics_.Forward(delta_rad).twist;  // body displacement over the cycle
+    odometry_.Update(BodyTwist{moved.wz_rad_s / dt_s, moved.vx_m_s / dt_s, moved.vy_m_s / dt_s}, dt_s);
+  } else {
+    odometry_.Update(measured_twist_, dt_s);
+  }
   FillTelemetry(time_s, out);
 }
 
@@ -300,6 +325,7 @@ void Controller::FillTelemetry(double time_s, Telemetry& out) const {
       w.position_rad = feedback_.position_rad[i];
       w.limit_rad_s = limits_.max_wheel_speed_rad_s[i];
       w.fault = feedback_.fault[i];
+      w.fault_detail = feedback_.fault_detail[i];
     } else {
       w = WheelTelemetry{};
     }
@@ -310,6 +336,8 @@ void Controller::FillTelemetry(double time_s, Telemetry& out) const {
   out.rejected_commands = rejected_commands_;
   out.fault_wheel = fault_ ? fault_wheel_ : std::int8_t{-1};
   out.fault = fault_ ? fault_kind_ : DriveFault::kNone;
+  out.fault_reset_pending = reset_pending_;
+  out.odometry_source = use_positions_ ? OdometrySource::kWheelPositions : OdometrySource::kWheelSpeeds;
 }
 
 }  // namespace mecanumd

@@ -33,10 +33,13 @@ class Controller {
   /// queue order before the cycle). RT-safe.
   void Handle(const Command& command, double time_s);
 
-  /// One cycle at loop time `time_s` covering the period `dt_s` (> 0):
-  /// watchdog, target (world -> body with the odometry heading), IK,
-  /// saturation, acceleration limit, Write, Read, fault check, FK, odometry;
-  /// then fills every field of `out` except seq, time_s and loop. RT-safe.
+  /// One cycle at loop time `time_s` covering the period `dt_s` (> 0), in
+  /// the order read -> update -> write: Read, fault check (and a pending
+  /// fault reset's outcome), watchdog, target (world -> body with the
+  /// odometry heading), IK, saturation, acceleration limit, Write; then FK
+  /// and odometry (wheel position deltas when the drive reports positions,
+  /// else speeds) and every field of `out` except seq, time_s and loop.
+  /// RT-safe.
   void Cycle(double time_s, double dt_s, Telemetry& out);
 
   /// Latches the e-stop: cancels motion, ramps to zero at the e-stop
@@ -82,6 +85,7 @@ class Controller {
   /// reach odometry. Returns true if any wheel was invalid.
   bool CheckFeedback();
   void LatchInvalidValue(std::optional<WheelIndex> wheel, double time_s);
+  void ClearFault(double time_s);
   void Emit(LoopEventKind kind, double time_s, std::int8_t wheel = -1, DriveFault fault = DriveFault::kNone,
             double value = 0.0);
   [[nodiscard]] WheelVector MotionTarget(const Motion& motion) const;
@@ -101,6 +105,10 @@ class Controller {
   std::int8_t fault_wheel_{-1};
   DriveFault fault_kind_{DriveFault::kNone};
   bool backend_ok_{true};
+  bool reset_pending_{false};  // ClearFaults() started a reset the drive has not finished
+  const bool use_positions_;   // odometry from position deltas
+  bool have_positions_{false};
+  std::array<double, kMaxWheels> previous_position_rad_{};
   std::uint64_t rejected_commands_{0};
 
   WheelVector command_rad_s_;   // sent to the drive this cycle

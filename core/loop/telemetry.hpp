@@ -61,7 +61,11 @@ struct WheelTelemetry {
   double position_rad{0.0};
   double limit_rad_s{0.0};
   DriveFault fault{DriveFault::kNone};
+  const char* fault_detail{nullptr};  ///< the drive's finer reason (static string), or nullptr
 };
+
+/// Where the odometry's wheel motion comes from.
+enum class OdometrySource : std::uint8_t { kWheelSpeeds, kWheelPositions };
 
 struct Telemetry {
   std::uint64_t seq{0};        ///< increases by one per cycle
@@ -93,6 +97,9 @@ struct Telemetry {
   /// the drive reported a fault status without naming a wheel) and its fault.
   std::int8_t fault_wheel{-1};
   DriveFault fault{DriveFault::kNone};
+  /// A fault reset was asked for and the drive is still carrying it out.
+  bool fault_reset_pending{false};
+  OdometrySource odometry_source{OdometrySource::kWheelSpeeds};
 };
 
 /// Events the loop reports; logged by a non-real-time thread.
