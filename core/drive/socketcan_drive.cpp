@@ -265,6 +265,10 @@ void SocketCanDrive::Drain(double now_s) {
   }
 }
 
+void SocketCanDrive::CheckTimeouts(double now_s) {
+  for (std::size_t i = 0; i < wheel_count_; ++i) nodes_[i]->CheckTimeouts(now_s);
+}
+
 DriveStatus SocketCanDrive::Read(DriveFeedback& feedback, double time_s, double /*period_s*/) {
   feedback.wheel_count = static_cast<std::uint8_t>(wheel_count_);
   if (!active_) {
@@ -278,6 +282,7 @@ DriveStatus SocketCanDrive::Read(DriveFeedback& feedback, double time_s, double 
   last_now_s_ = now;
   ++loop_cycle_;
   Drain(now);
+  CheckTimeouts(now);  // found here, reported in this cycle's feedback
   if (reset_pending_.load(std::memory_order_relaxed)) {
     bool enabling = false;
     for (std::size_t i = 0; i < wheel_count_; ++i) enabling = enabling || nodes_[i]->phase() == NodePhase::kEnabling;

@@ -91,6 +91,7 @@ class SocketCanDrive final : public Drive {
  private:
   void RunCanCycle(double now_s, const double* command_rad_s);
   void Drain(double now_s);
+  void CheckTimeouts(double now_s);
   void HandleErrorFrame(const can::Frame& f, double now_s);
   void ForceAll(can::NodeFault fault, double now_s);
   bool SendFrame(const can::Frame& f);

@@ -97,8 +97,10 @@ void CanNode::BeginReset(double now_s) {
   if (phase_ != NodePhase::kFault) return;
   fault_ = NodeFault::kNone;
   fault_code_ = 0;
-  // Feedback freshness restarts: the node has to report again.
+  // Heartbeat monitoring and feedback freshness restart: the node has to
+  // report again (a reset completes only with a heartbeat after it).
   last_feedback_s_ = now_s;
+  last_heartbeat_s_ = -1.0;
   SetPhase(NodePhase::kEnabling, now_s);
   OnBeginReset(now_s);
 }

@@ -81,6 +81,9 @@ class CanNode {
   void BeginReset(double now_s);
   /// A fault found outside the node (bus-off, TX failures, a timeout).
   void ForceFault(NodeFault fault, double now_s, std::uint32_t code = 0);
+  /// Heartbeat and feedback timeouts (the drive calls it after draining the
+  /// received frames each loop cycle; Tick calls it too).
+  void CheckTimeouts(double now_s);
 
   [[nodiscard]] std::uint8_t node_id() const { return node_id_; }
   [[nodiscard]] NodePhase phase() const { return phase_; }
@@ -90,7 +93,7 @@ class CanNode {
   [[nodiscard]] bool has_feedback() const { return has_feedback_; }
   [[nodiscard]] double speed_rad_s() const { return speed_rad_s_; }
   [[nodiscard]] double position_rad() const { return position_rad_; }
-  [[nodiscard]] bool heartbeat_seen() const { return last_heartbeat_s_ >= 0.0; }
+  [[nodiscard]] bool heartbeat_seen() const { return heard_; }
   /// The protocol's own state as last reported (ODrive axis state; CiA 402
   /// statusword) and its name, for start-up messages and the logs.
   [[nodiscard]] virtual std::uint32_t reported_state() const = 0;
@@ -108,7 +111,10 @@ class CanNode {
     phase_since_s_ = now_s;
   }
   void Fault(NodeFault f, double now_s, std::uint32_t code = 0);
-  void NoteHeartbeat(double now_s) { last_heartbeat_s_ = now_s; }
+  void NoteHeartbeat(double now_s) {
+    last_heartbeat_s_ = now_s;
+    heard_ = true;
+  }
   /// A new feedback sample in motor units; position may be absent.
   void NoteSpeed(double wheel_rad_s, double now_s);
   void NotePosition(double wheel_rad_delta, double now_s);
@@ -122,8 +128,7 @@ class CanNode {
   double last_heartbeat_s_{-1.0};
 
  private:
-  void CheckTimeouts(double now_s);
-
+  bool heard_{false};
   NodePhase phase_{NodePhase::kOff};
   double phase_since_s_{0.0};
   NodeFault fault_{NodeFault::kNone};

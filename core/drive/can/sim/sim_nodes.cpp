@@ -91,7 +91,7 @@ void SimOdrive::Step(double now_s, Outbox& out) {
     axis_state_ = odrive::kClosedLoopControl;
     last_fed_s_ = now_s;
   }
-  if (settings_.watchdog_timeout_s > 0.0 && axis_state_ == odrive::kClosedLoopControl &&
+  if (settings_.watchdog_timeout_s > 0.0 && !faults.watchdog_off && axis_state_ == odrive::kClosedLoopControl &&
       now_s - last_fed_s_ > settings_.watchdog_timeout_s) {
     axis_error_ |= odrive::WatchdogErrorBit(settings_.firmware);
     axis_state_ = odrive::kIdle;
@@ -267,7 +267,7 @@ void SimCia402::Step(double now_s, Outbox& out) {
   // abort connection option (0x6007 = 3: quick stop).
   const std::uint32_t consumer = Object(0x1016, 1);
   const double timeout_s = static_cast<double>(consumer & 0xFFFF) * 1e-3;
-  if (consumer != 0 && timeout_s > 0.0 && consumer_last_s_ >= 0.0 && now_s - consumer_last_s_ > timeout_s) {
+  if (consumer != 0 && timeout_s > 0.0 && !faults.watchdog_off && consumer_last_s_ >= 0.0 && now_s - consumer_last_s_ > timeout_s) {
     consumer_last_s_ = -1.0;  // one EMCY per loss; monitoring restarts with the next heartbeat
     Send(out, cia402::EncodeEmcy(node_id_, {cia402::kEmcyHeartbeatError, 0x11}));
     if (state_ == cia402::State402::kOperationEnabled) {

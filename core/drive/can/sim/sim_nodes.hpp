@@ -28,6 +28,7 @@ struct NodeFaults {
   std::uint32_t refuse_enable_error{0};  ///< ODrive: axis error on a closed-loop request; CiA: stays switch-on-disabled
   double enable_delay_s{0.0};         ///< a slow enable (calibration, brake release)
   std::uint16_t reject_sdo_index{0};  ///< CiA: abort SDO writes to this index
+  bool watchdog_off{false};           ///< the drive-side watchdog is not configured
 };
 
 class SimNode {
