@@ -10,3 +10,10 @@ target_link_libraries(mecanumd_cli PUBLIC mecanumd_kinematics mecanumd_config nl
 
 add_executable(mecanum-kin mecanum_kin.cpp)
 target_link_libraries(mecanum-kin PRIVATE mecanumd_cli)
+
+# mecanumd-cansim: simulated CAN drives on a real interface (vcan0), for the
+# SocketCAN backend without hardware (docs/socketcan.md).
+if(TARGET mecanumd_cansim)
+  add_executable(mecanumd-cansim mecanumd_cansim.cpp)
+  target_link_libraries(mecanumd-cansim PRIVATE mecanumd_cansim)
+endif()

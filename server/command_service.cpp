@@ -142,10 +142,11 @@ Result<Ok> CommandService::EStopClear(SourceId /*source*/) {
   return Ok{};
 }
 
-Result<Ok> CommandService::FaultsClear(SourceId source) {
+Result<FaultClearReply> CommandService::FaultsClear(SourceId source) {
   const Telemetry before = loop_.ReadTelemetry();
   Result<Ok> submitted = Submit(loop_, CommandKind::kFaultClear, source);
-  if (std::holds_alternative<ApiError>(submitted) || before.mode != Mode::kFault) return submitted;
+  if (const auto* error = std::get_if<ApiError>(&submitted)) return *error;
+  if (before.mode != Mode::kFault) return FaultClearReply{};
 
   const auto deadline = std::chrono::steady_clock::now() + kFaultClearWait;
   Telemetry now = before;
@@ -154,12 +155,14 @@ Result<Ok> CommandService::FaultsClear(SourceId source) {
     now = loop_.ReadTelemetry();
     if (now.seq >= before.seq + kFaultClearCycles) break;
   }
+  // The drive is carrying the reset out (it completes, or fails, later).
+  if (now.mode == Mode::kFault && now.fault_reset_pending) return FaultClearReply{true};
   if (now.mode == Mode::kFault) {
     return MakeError(409, "fault_persists",
                      "The drive still reports a fault after the clear" + FaultedWheels(now, *config_.kinematics()) +
                          "; fix the cause and retry.");
   }
-  return Ok{};
+  return FaultClearReply{};
 }
 
 Result<Ok> CommandService::OdometryReset(const json& body, SourceId source) {

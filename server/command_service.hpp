@@ -32,6 +32,13 @@ using Result = std::variant<T, ApiError>;
 
 struct Ok {};
 
+/// POST /api/v1/faults/clear: accepted, and whether the drive is still
+/// resetting (real drives confirm by their next heartbeat; the state's
+/// fault_reset_pending says when it is done).
+struct FaultClearReply {
+  bool reset_pending{false};
+};
+
 class CommandService {
  public:
   CommandService(ControlLoop& loop, ConfigStore& config);
@@ -47,7 +54,7 @@ class CommandService {
   [[nodiscard]] Result<Ok> EStopClear(SourceId source);
   /// Waits (off the loop, up to ~200 ms) for the loop to process the clear;
   /// 409 if a fault persists.
-  [[nodiscard]] Result<Ok> FaultsClear(SourceId source);
+  [[nodiscard]] Result<FaultClearReply> FaultsClear(SourceId source);
   /// body: optional {"x","y","theta"} (null or {} resets to zero).
   [[nodiscard]] Result<Ok> OdometryReset(const nlohmann::json& body, SourceId source);
   /// Sends kCommanderLost for `source` (WebSocket disconnect).

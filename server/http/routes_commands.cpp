@@ -25,7 +25,13 @@ void RegisterCommandRoutes(Router& router, const RouteContext& ctx) {
   router.Delete("/api/v1/estop", [&ctx](const HttpRequest&, httplib::Response& res) { Reply(res, ctx.commands.EStopClear(kRestSource)); });
   router.Post("/api/v1/faults/clear", BodyRule::kOptional, [&ctx](const HttpRequest& req, httplib::Response& res) {
     RequireNoFields(req.body);
-    Reply(res, ctx.commands.FaultsClear(kRestSource));
+    const Result<FaultClearReply> r = ctx.commands.FaultsClear(kRestSource);
+    if (const auto* error = std::get_if<ApiError>(&r)) return ReplyError(res, *error);
+    // 202 while the drive is still resetting: GET /api/v1/state shows fault_reset_pending until it is done.
+    if (std::get<FaultClearReply>(r).reset_pending) {
+      return ReplyJson(res, 202, {{"accepted", true}, {"reset_pending", true}});
+    }
+    ReplyJson(res, 200, {{"accepted", true}});
   });
   router.Post("/api/v1/odometry/reset", BodyRule::kOptional, [&ctx](const HttpRequest& req, httplib::Response& res) {
     Reply(res, ctx.commands.OdometryReset(req.body, kRestSource));

@@ -46,9 +46,9 @@ DriveFault ToDriveFault(NodeFault f) {
     case NodeFault::kBusOff:
     case NodeFault::kBusError:
     case NodeFault::kTxFailed: return DriveFault::kCommTimeout;
+    case NodeFault::kImpossibleFeedback: return DriveFault::kInvalidFeedback;
     case NodeFault::kDriveError:
     case NodeFault::kEmcy:
-    case NodeFault::kImpossibleFeedback:
     case NodeFault::kEnableTimeout:
     case NodeFault::kEnableRefused:
     case NodeFault::kConfigRefused:

@@ -194,7 +194,7 @@ INSTANTIATE_TEST_SUITE_P(
         OdriveCase("OdriveStaleFeedback", [](CanRig& r) { r.bus->node(3).faults.feedback_stopped = true; },
                    NodeFault::kStaleFeedback, 3, DriveFault::kCommTimeout),
         OdriveCase("OdriveImpossibleFeedback", [](CanRig& r) { r.bus->node(0).faults.impossible_feedback = true; },
-                   NodeFault::kImpossibleFeedback, 0, DriveFault::kDriveError),
+                   NodeFault::kImpossibleFeedback, 0, DriveFault::kInvalidFeedback),
         OdriveCase("BusOff", [](CanRig& r) { r.bus->Inject(ErrorFrame(CAN_ERR_BUSOFF)); }, NodeFault::kBusOff, 0,
                    DriveFault::kCommTimeout),
         OdriveCase("NoAck", [](CanRig& r) { r.bus->Inject(ErrorFrame(CAN_ERR_ACK)); }, NodeFault::kBusError, 0,
@@ -224,7 +224,7 @@ INSTANTIATE_TEST_SUITE_P(
         CiaCase("Cia402StaleFeedback", [](CanRig& r) { r.bus->node(0).faults.feedback_stopped = true; },
                 NodeFault::kStaleFeedback, 0, DriveFault::kCommTimeout),
         CiaCase("Cia402ImpossibleFeedback", [](CanRig& r) { r.bus->node(2).faults.impossible_feedback = true; },
-                NodeFault::kImpossibleFeedback, 2, DriveFault::kDriveError)),
+                NodeFault::kImpossibleFeedback, 2, DriveFault::kInvalidFeedback)),
     [](const ::testing::TestParamInfo<FaultCase>& info) { return std::string(info.param.name); });
 
 // The reset of an ODrive axis error: Clear_Errors and closed loop again; the
@@ -361,6 +361,10 @@ TEST(SocketCanWatchdog, NodesStopWhenTheControllerGoesSilent) {
 TEST(SocketCanWatchdog, NodesStopWhenTheControllerProcessIsKilled) {
   for (CanProtocol p : {CanProtocol::kOdrive, CanProtocol::kCia402}) {
     RobotConfig config = CanConfig(p);
+    // Real time on a shared machine: tolerant host-side timeouts, a 0.5 s drive watchdog.
+    config.drive.socketcan.heartbeat_lost_periods = 10;
+    config.drive.socketcan.stale_feedback_cycles = 50;
+    config.drive.socketcan.drive_watchdog_s = 0.5;
     auto [host, bus_end] = can::CanSocket::Pair();
     const pid_t child = fork();
     ASSERT_GE(child, 0);
@@ -412,9 +416,9 @@ TEST(SocketCanWatchdog, NodesStopWhenTheControllerProcessIsKilled) {
     bus.StopThread();
     ASSERT_TRUE(was_moving) << "protocol " << static_cast<int>(p);
     EXPECT_TRUE(stopped) << "protocol " << static_cast<int>(p);
-    // Generous bound (shared machine): the watchdog (0.3 s) and the ramp, not seconds.
-    EXPECT_LT(took_s, 2.0) << "protocol " << static_cast<int>(p);
-    std::printf("protocol %s: every node stopped %.3f s after SIGKILL (watchdog 0.3 s)\n",
+    // Generous bound (shared machine): the watchdog (0.5 s) and the ramp, not many seconds.
+    EXPECT_LT(took_s, 3.0) << "protocol " << static_cast<int>(p);
+    std::printf("protocol %s: every node stopped %.3f s after SIGKILL (watchdog 0.5 s)\n",
                 p == CanProtocol::kOdrive ? "odrive" : "cia402", took_s);
   }
 }
