@@ -35,6 +35,8 @@ struct DriveFeedback {
   std::array<double, kMaxWheels> speed_rad_s{};     ///< measured, signed
   std::array<double, kMaxWheels> position_rad{};    ///< accumulated encoder angle
   std::array<DriveFault, kMaxWheels> fault{};
+  /// Optional finer reason per wheel (a static string such as "heartbeat_lost"), or nullptr.
+  std::array<const char*, kMaxWheels> fault_detail{};
 };
 
 class Drive {
@@ -57,8 +59,17 @@ class Drive {
   virtual DriveStatus Read(DriveFeedback& feedback, double time_s, double period_s) = 0;
 
   /// On the loop (RT-safe): tries to clear latched drive faults. Returns true
-  /// if no fault remains.
+  /// if no fault remains. A drive whose reset takes time (real drives confirm
+  /// by their next heartbeat) starts it, returns false and reports
+  /// fault_reset_pending() until it has completed or failed.
   virtual bool ClearFaults() = 0;
+
+  /// On the loop (RT-safe): a reset started by ClearFaults() is still running.
+  [[nodiscard]] virtual bool fault_reset_pending() const { return false; }
+
+  /// The feedback's position_rad comes from encoders (odometry may integrate
+  /// position deltas); false: positions are integrated speeds.
+  [[nodiscard]] virtual bool reports_positions() const { return false; }
 
   /// Off the loop: commands zero, disables, and waits at most `timeout` for
   /// the drive to confirm. Returns true if it confirmed.
