@@ -13,7 +13,8 @@ add_test(NAME container_image
 # A cold run (no base image, no layer cache) makes the base image and compiles
 # mecanumd inside the build: minutes, so its own timeout, well over the measured
 # cold time (docs/deploy.md).
-set_tests_properties(container_image PROPERTIES LABELS "container;deploy" TIMEOUT 3000)
+# RUN_SERIAL: the image build compiles on both cores; timing-sensitive black-box tests must not share them.
+set_tests_properties(container_image PROPERTIES LABELS "container;deploy" TIMEOUT 3000 RUN_SERIAL TRUE)
 
 add_test(NAME systemd_unit
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/systemd_unit_test.sh $<TARGET_FILE:mecanumd>)

@@ -239,12 +239,13 @@ TEST_F(Endpoints, OpenApiIsValidJsonListingEveryPath) {
   EXPECT_EQ(r.body["paths"].size(), 19u);
 }
 
-TEST_F(Endpoints, RootServesTheDashboardPlaceholder) {
+TEST_F(Endpoints, RootServesTheDashboard) {
   httplib::Result res = client_.Get("/");
   ASSERT_TRUE(res);
   EXPECT_EQ(res->status, 200);
   EXPECT_NE(res->get_header_value("Content-Type").find("text/html"), std::string::npos);
-  EXPECT_NE(res->body.find("/api/v1/state"), std::string::npos);
+  EXPECT_NE(res->body.find("<title>mecanumd dashboard"), std::string::npos);
+  EXPECT_NE(res->body.find("type=\"module\""), std::string::npos);  // plain ES modules, no bundle
 }
 
 }  // namespace
