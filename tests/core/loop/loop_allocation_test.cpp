@@ -16,122 +16,7 @@
 
 #include <gtest/gtest.h>
 
-#include <dlfcn.h>
-#include <pthread.h>
-
-#include <atomic>
-#include <chrono>
-#include <cstdlib>
-#include <new>
-#include <thread>
-
-#if defined(__SANITIZE_THREAD__) || defined(__SANITIZE_ADDRESS__)
-#define MECANUMD_SANITIZER_BUILD 1
-#else
-#define MECANUMD_SANITIZER_BUILD 0
-#endif
-
-#if !MECANUMD_SANITIZER_BUILD && defined(__x86_64__)
-#define MECANUMD_SECCOMP_CHECK 1
-#include <linux/audit.h>
-#include <linux/filter.h>
-#include <linux/seccomp.h>
-#include <signal.h>
-#include <sys/prctl.h>
-#include <sys/syscall.h>
-#include <ucontext.h>
-#include <cerrno>
-#include <cstddef>
-#else
-#define MECANUMD_SECCOMP_CHECK 0
-#endif
-
-namespace {
-
-thread_local bool t_is_loop_thread = false;
-std::atomic<std::uint64_t> g_loop_allocations{0};
-std::atomic<std::uint64_t> g_loop_mutex_locks{0};
-std::atomic<std::uint64_t> g_loop_syscalls{0};
-std::atomic<long> g_first_syscall{-1};
-
-void CountAllocation() {
-  if (t_is_loop_thread) g_loop_allocations.fetch_add(1, std::memory_order_relaxed);
-}
-
-void* CountedAlloc(std::size_t size) {
-  CountAllocation();
-  void* p = std::malloc(size == 0 ? 1 : size);
-  if (p == nullptr) throw std::bad_alloc();
-  return p;
-}
-
-void* CountedAlignedAlloc(std::size_t size, std::align_val_t align) {
-  CountAllocation();
-  void* p = nullptr;
-  const auto a = static_cast<std::size_t>(align);
-  if (posix_memalign(&p, a < sizeof(void*) ? sizeof(void*) : a, size == 0 ? 1 : size) != 0) throw std::bad_alloc();
-  return p;
-}
-
-}  // namespace
-
-void* operator new(std::size_t size) { return CountedAlloc(size); }
-void* operator new[](std::size_t size) { return CountedAlloc(size); }
-void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
-  CountAllocation();
-  return std::malloc(size == 0 ? 1 : size);
-}
-void* operator new[](std::size_t size, const std::nothrow_t&) noexcept {
-  CountAllocation();
-  return std::malloc(size == 0 ? 1 : size);
-}
-void* operator new(std::size_t size, std::align_val_t align) { return CountedAlignedAlloc(size, align); }
-void* operator new[](std::size_t size, std::align_val_t align) { return CountedAlignedAlloc(size, align); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-
-#if !MECANUMD_SANITIZER_BUILD
-// glibc's own entry points, so that plain malloc calls are counted too.
-extern "C" {
-void* __libc_malloc(std::size_t);
-void* __libc_calloc(std::size_t, std::size_t);
-void* __libc_realloc(void*, std::size_t);
-void* __libc_memalign(std::size_t, std::size_t);
-void __libc_free(void*);
-
-void* malloc(std::size_t size) {
-  CountAllocation();
-  return __libc_malloc(size);
-}
-void* calloc(std::size_t n, std::size_t size) {
-  CountAllocation();
-  return __libc_calloc(n, size);
-}
-void* realloc(void* p, std::size_t size) {
-  CountAllocation();
-  return __libc_realloc(p, size);
-}
-void free(void* p) { __libc_free(p); }
-int posix_memalign(void** out, std::size_t align, std::size_t size) {
-  CountAllocation();
-  *out = __libc_memalign(align, size);
-  return *out == nullptr ? ENOMEM : 0;
-}
-
-int pthread_mutex_lock(pthread_mutex_t* mutex) {
-  using LockFn = int (*)(pthread_mutex_t*);
-  static const auto real = reinterpret_cast<LockFn>(dlsym(RTLD_NEXT, "pthread_mutex_lock"));
-  if (t_is_loop_thread) g_loop_mutex_locks.fetch_add(1, std::memory_order_relaxed);
-  return real(mutex);
-}
-}  // extern "C"
-#endif
+#include "rt_probe.hpp"
 
 namespace mecanumd {
 namespace {
@@ -142,48 +27,6 @@ using testing::PaperConfig;
 using testing::SimpleCommand;
 using testing::TwistCommand;
 
-#if MECANUMD_SECCOMP_CHECK
-void OnSigsys(int, siginfo_t* info, void* context) {
-  // Only while the thread runs cycles: thread exit may map memory and
-  // that is not the loop's business.
-  if (t_is_loop_thread) {
-    g_loop_syscalls.fetch_add(1, std::memory_order_relaxed);
-    long expected = -1;
-    g_first_syscall.compare_exchange_strong(expected, info->si_syscall);
-  }
-  // The trapped call "fails" with ENOSYS and the thread goes on.
-  static_cast<ucontext_t*>(context)->uc_mcontext.gregs[REG_RAX] = -ENOSYS;
-}
-
-// Traps every syscall of the calling thread except clock_nanosleep (when
-// `allow_sleep`), the handler's rt_sigreturn and the few that thread exit
-// needs.
-bool InstallSyscallTrap(bool allow_sleep) {
-  struct sigaction action {};
-  action.sa_sigaction = OnSigsys;
-  action.sa_flags = SA_SIGINFO;
-  if (sigaction(SIGSYS, &action, nullptr) != 0) return false;
-  const unsigned sleep_nr = allow_sleep ? SYS_clock_nanosleep : 0xFFFFFFFFU;
-  sock_filter filter[] = {
-      BPF_STMT(BPF_LD | BPF_W | BPF_ABS, static_cast<unsigned>(offsetof(seccomp_data, arch))),
-      BPF_JUMP(BPF_JMP | BPF_JEQ | BPF_K, AUDIT_ARCH_X86_64, 1, 0),
-      BPF_STMT(BPF_RET | BPF_K, SECCOMP_RET_ALLOW),
-      BPF_STMT(BPF_LD | BPF_W | BPF_ABS, static_cast<unsigned>(offsetof(seccomp_data, nr))),
-      BPF_JUMP(BPF_JMP | BPF_JEQ | BPF_K, sleep_nr, 7, 0),
-      BPF_JUMP(BPF_JMP | BPF_JEQ | BPF_K, SYS_rt_sigreturn, 6, 0),  // the SIGSYS handler's return
-      BPF_JUMP(BPF_JMP | BPF_JEQ | BPF_K, SYS_exit, 5, 0),
-      BPF_JUMP(BPF_JMP | BPF_JEQ | BPF_K, SYS_exit_group, 4, 0),
-      BPF_JUMP(BPF_JMP | BPF_JEQ | BPF_K, SYS_madvise, 3, 0),
-      BPF_JUMP(BPF_JMP | BPF_JEQ | BPF_K, SYS_munmap, 2, 0),
-      BPF_JUMP(BPF_JMP | BPF_JEQ | BPF_K, SYS_rt_sigprocmask, 1, 0),
-      BPF_STMT(BPF_RET | BPF_K, SECCOMP_RET_TRAP),
-      BPF_STMT(BPF_RET | BPF_K, SECCOMP_RET_ALLOW),
-  };
-  sock_fprog program{static_cast<unsigned short>(sizeof(filter) / sizeof(filter[0])), filter};
-  if (prctl(PR_SET_NO_NEW_PRIVS, 1, 0, 0, 0) != 0) return false;
-  return prctl(PR_SET_SECCOMP, SECCOMP_MODE_FILTER, &program) == 0;
-}
-#endif
 
 void ResetCounters() {
   g_loop_allocations.store(0);
@@ -253,7 +96,7 @@ TEST(LoopAllocation, SteppingModeMakesNoAllocationLockOrSyscallOverOneHundredTho
   // A fresh thread, because a seccomp filter cannot be removed again.
   std::thread stepper([&] {
 #if MECANUMD_SECCOMP_CHECK
-    trap_installed = InstallSyscallTrap(/*allow_sleep=*/false);
+    trap_installed = InstallSyscallTrap({});
 #endif
     t_is_loop_thread = true;
     for (std::uint64_t cycle = 0; cycle < kCycles; ++cycle) {
@@ -286,7 +129,7 @@ struct HookState {
 
 void FlagLoopThread(void* context) {
 #if MECANUMD_SECCOMP_CHECK
-  static_cast<HookState*>(context)->trap_installed = InstallSyscallTrap(/*allow_sleep=*/true);
+  static_cast<HookState*>(context)->trap_installed = InstallSyscallTrap({SYS_clock_nanosleep});
 #else
   (void)context;
 #endif
@@ -361,7 +204,7 @@ TEST(LoopAllocation, CountersSeeAllocationsAndLocksOnAFlaggedThread) {
 TEST(LoopAllocation, SyscallTrapCatchesASyscall) {
   ResetCounters();
   std::thread trapped([] {
-    if (!InstallSyscallTrap(false)) return;
+    if (!InstallSyscallTrap({})) return;
     t_is_loop_thread = true;
     (void)syscall(SYS_getppid);
     t_is_loop_thread = false;
