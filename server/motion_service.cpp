@@ -24,6 +24,8 @@ constexpr std::size_t kMaxPreviewSamples = 1000;
 // A plan starts from rest: a moving robot is stopped first, for at most this long.
 constexpr auto kStopWait = 3s;
 constexpr auto kStopPoll = 2ms;
+constexpr auto kHandledWait = 1s;
+constexpr auto kHandledPoll = 200us;
 
 struct MotionRequest {
   motion::PathRequest path;
@@ -239,10 +241,28 @@ std::variant<json, ApiError> MotionService::Execute(const json& body, bool is_pa
     if (submitted.status == SubmitPlanStatus::kNoSlot) {
       return MakeError(503, "no_trajectory_slot", "Every trajectory slot is still in use by the loop; retry shortly.");
     }
-    // An e-stop answered while the plan was on its way: the loop applies the
-    // latch before it drains the queue, so it refuses this plan too.
-    if (loop_.estop_latched()) {
-      return MakeError(409, "estop_latched", "The e-stop is latched; clear it with DELETE /api/v1/estop before sending motion.");
+    // Answer with what the loop did, not with what we hope it will do: wait
+    // (a few cycles) until it has handled this plan, so that "accepted" means
+    // running and a twist sent right after the reply meets the running plan.
+    const auto handled_by = std::chrono::steady_clock::now() + kHandledWait;
+    t = loop_.ReadTelemetry();
+    while (t.plan_received_id < submitted.plan_id && std::chrono::steady_clock::now() < handled_by) {
+      std::this_thread::sleep_for(kHandledPoll);
+      t = loop_.ReadTelemetry();
+    }
+    if (t.plan_received_id < submitted.plan_id) {
+      // The loop is not cycling; it must not start this plan later, unasked.
+      Command cancel;
+      cancel.kind = CommandKind::kStop;
+      cancel.source = source;
+      (void)loop_.TrySubmit(cancel);
+      return MakeError(503, "loop_not_responding",
+                       "The control loop did not take the plan within 1 s; it was cancelled. Check GET /api/v1/state.");
+    }
+    if (t.plan.id != submitted.plan_id) {
+      // Refused by the loop (an e-stop or a fault arrived on the way).
+      if (auto conflict = Conflict(loop_, t)) return *conflict;
+      return MakeError(409, "plan_refused", "The control loop refused the plan (shutting down?); see GET /api/v1/state.");
     }
     json reply = PlanSummary(plan, request, t.pose);
     reply["accepted"] = true;

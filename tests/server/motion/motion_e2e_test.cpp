@@ -41,12 +41,28 @@ json RunPlan(httplib::Client& client, const std::string& path, const json& body,
   if (reply_out != nullptr) *reply_out = reply.body;
   if (reply.status != 200) return Get(client, "/api/v1/state").body;
   const auto limit = std::chrono::milliseconds(static_cast<int>(reply.body["duration_s"].get<double>() * 1000) + 5000);
-  const json st = WaitForState(client, [](const json& s) { return !Tracking(s); }, limit);
+  // The reply can come before the loop's first cycle of the plan: wait for
+  // this plan (by id) to have ended, not for "no plan running".
+  const json plan_id = reply.body["plan_id"];
+  const json st = WaitForState(
+      client, [&](const json& s) { return s.is_object() && s["plan"].is_object() && s["plan"]["id"] == plan_id && !Tracking(s); },
+      limit);
   // Let the wheels ramp to zero.
   return WaitForState(client, [](const json& s) { return s["mode"] == "idle"; }, 2s);
 }
 
+// Idle means the commands are zero; the simulated wheels still coast for a
+// few time constants. At rest: every measured wheel speed is (numerically) zero.
+bool AtRest(const json& state) {
+  if (state["mode"] != "idle") return false;
+  for (const json& w : state["wheels"]) {
+    if (std::abs(w["measured_rad_s"].get<double>()) > 1e-6) return false;
+  }
+  return true;
+}
+
 void ResetOdometry(httplib::Client& client) {
+  WaitForState(client, AtRest, 3s);
   ASSERT_EQ(SendJson(client, "POST", "/api/v1/odometry/reset", {{"x", 0}, {"y", 0}, {"theta", 0}}).status, 200);
   std::this_thread::sleep_for(20ms);
 }
@@ -66,7 +82,7 @@ struct WsLimitCheck {
   double worst_accel_ratio{0.0};
 };
 
-WsLimitCheck CheckTelemetry(const std::vector<test::WsMessage>& messages, double period_s) {
+WsLimitCheck CheckTelemetry(const std::vector<test::WsMessage>& messages) {
   WsLimitCheck out;
   json prev;
   for (const test::WsMessage& m : messages) {
@@ -80,9 +96,11 @@ WsLimitCheck CheckTelemetry(const std::vector<test::WsMessage>& messages, double
       const double u = t["wheels"][i]["command_rad_s"].get<double>();
       out.worst_speed_ratio = std::max(out.worst_speed_ratio, std::abs(u) / kSpeedLimit_rad_s);
       if (prev.is_object()) {
-        const double cycles = t["seq"].get<double>() - prev["seq"].get<double>();
+        // The loop's ramps run on the measured period (a late cycle steps
+        // further), so the limit is on the change over the time between them.
+        const double dt_s = t["time_s"].get<double>() - prev["time_s"].get<double>();
         const double du = std::abs(u - prev["wheels"][i]["command_rad_s"].get<double>());
-        if (cycles > 0) out.worst_accel_ratio = std::max(out.worst_accel_ratio, du / (kAccelLimit_rad_s2 * period_s * cycles));
+        if (dt_s > 0) out.worst_accel_ratio = std::max(out.worst_accel_ratio, du / (kAccelLimit_rad_s2 * dt_s));
       }
     }
     prev = t;
@@ -140,7 +158,7 @@ TEST_F(Motion, StraightLineDurationIsTheTrapezoidAtTheTrackingFraction) {
   // The preview moved nothing.
   const JsonReply st = Get(*client_, "/api/v1/state");
   EXPECT_EQ(st.body["mode"], "idle");
-  EXPECT_EQ(st.body["pose"]["x"].get<double>(), 0.0);
+  EXPECT_NEAR(st.body["pose"]["x"].get<double>(), 0.0, 1e-6);
 }
 
 struct PathCase {
@@ -181,7 +199,7 @@ TEST_F(Motion, SquareFigureEightAndStrafeWhileTurningAreFollowedWithinTwoCentime
                 reply["duration_s"].get<double>(), st["plan"]["elapsed_s"].get<double>(),
                 st["plan"]["tracking_error"]["max_xy_m"].get<double>(), st["plan"]["tracking_error"]["max_theta_rad"].get<double>());
   }
-  const WsLimitCheck check = CheckTelemetry(ws.Messages(), 1e-3);
+  const WsLimitCheck check = CheckTelemetry(ws.Messages());
   EXPECT_GT(check.snapshots, 500u);
   EXPECT_LE(check.worst_speed_ratio, 1.0 + 1e-9);
   EXPECT_LE(check.worst_accel_ratio, 1.0 + 1e-9);
@@ -236,13 +254,13 @@ TEST_F(Motion, EStopCancelsAndClearingDoesNotResume) {
   EXPECT_EQ(refused.status, 409);
   EXPECT_EQ(refused.body["error"]["code"], "estop_latched");
   ASSERT_EQ(Send(*client_, "DELETE", "/api/v1/estop", "").status, 200);
-  st = WaitForState(*client_, [](const json& s) { return s["mode"] == "idle"; }, 2s);
+  st = WaitForState(*client_, AtRest, 2s);
   const double x = st["pose"]["x"].get<double>();
   std::this_thread::sleep_for(500ms);
   st = Get(*client_, "/api/v1/state").body;
   EXPECT_EQ(st["mode"], "idle");
   EXPECT_EQ(st["plan"]["state"], "cancelled");
-  EXPECT_EQ(st["pose"]["x"].get<double>(), x);
+  EXPECT_NEAR(st["pose"]["x"].get<double>(), x, 1e-6);
 }
 
 TEST_F(Motion, GetMotionShowsPlanProgressAndError) {
@@ -302,13 +320,14 @@ TEST_F(Motion, BadRequestsAreRefusedNamingTheFieldAndChangeNothing) {
   }
   const json after = Get(*client_, "/api/v1/state").body;
   EXPECT_EQ(after["mode"], "idle");
-  EXPECT_EQ(after["pose"], before["pose"]);
+  for (const char* k : {"x", "y", "theta"}) EXPECT_NEAR(after["pose"][k].get<double>(), before["pose"][k].get<double>(), 1e-6) << k;
   EXPECT_EQ(after["plan"], before["plan"]);
 }
 
 TEST_F(Motion, WebSocketGotoPlanAndMotionMessages) {
   test::WsTestClient ws;
   ASSERT_EQ(ws.Connect(server_->ws_port()), 101);
+  ASSERT_TRUE(ws.NextOfType("hello"));
   ws.SendJson({{"type", "plan"}, {"id", 1}, {"x_m", 0.5}, {"y_m", 0.0}});
   auto plan = ws.NextReply();
   ASSERT_TRUE(plan);
