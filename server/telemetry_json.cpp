@@ -32,6 +32,18 @@ json PlanToJson(const Telemetry& t) {
             {"measured_speed", p.peak_measured_speed_ratio}}}};
 }
 
+json BackendToJson(const Telemetry& t, const ChassisKinematics& kin, std::string_view backend_kind) {
+  json backend = {{"kind", std::string(backend_kind)}, {"ok", t.backend_ok}, {"lifecycle", DriveLifecycleName(t.drive_state)}, {"can", nullptr}};
+  if (!t.bus.present) return backend;
+  const DriveBusCounters& b = t.bus;
+  json heartbeat_timeouts = json::object();
+  for (std::size_t i = 0; i < t.wheel_count && i < kin.wheel_count(); ++i) heartbeat_timeouts[kin.wheels()[i].name] = b.heartbeat_timeouts[i];
+  backend["can"] = {{"tx_frames", b.tx_frames},       {"rx_frames", b.rx_frames},       {"tx_queue_full", b.tx_queue_full},
+                    {"tx_errors", b.tx_errors},       {"rx_errors", b.rx_errors},       {"error_frames", b.error_frames},
+                    {"bus_off", b.bus_off},           {"cycles", b.bus_cycles},         {"heartbeat_timeouts", heartbeat_timeouts}};
+  return backend;
+}
+
 json TelemetryToJson(const Telemetry& t, const ChassisKinematics& kin, std::string_view backend_kind) {
   json wheels = json::array();
   for (std::size_t i = 0; i < t.wheel_count && i < kin.wheel_count(); ++i) {
@@ -85,7 +97,7 @@ json TelemetryToJson(const Telemetry& t, const ChassisKinematics& kin, std::stri
         {"latency_total_us", Latency(t.loop.latency_total)},
         {"latency_histogram_us", histogram},
         {"compute_us", {{"last", t.loop.compute_us_last}, {"max", t.loop.compute_us_max}}}}},
-      {"backend", {{"kind", std::string(backend_kind)}, {"ok", t.backend_ok}}},
+      {"backend", BackendToJson(t, kin, backend_kind)},
       {"plan", PlanToJson(t)},
   };
 }

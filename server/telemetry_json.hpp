@@ -23,6 +23,10 @@ using mecanumd::ReasonName;
 /// the running plan or the last one and how it ended; null before the first.
 [[nodiscard]] nlohmann::json PlanToJson(const Telemetry& telemetry);
 
+/// The state's "backend" object: kind, ok, the drive's lifecycle state and,
+/// for a bus backend, its counters ("can"; null for the simulator).
+[[nodiscard]] nlohmann::json BackendToJson(const Telemetry& t, const ChassisKinematics& kinematics, std::string_view backend_kind);
+
 /// The state object of the API contract (see docs/api.md), wheels named from
 /// the kinematics, backend kind as given.
 [[nodiscard]] nlohmann::json TelemetryToJson(const Telemetry& t, const ChassisKinematics& kinematics,

@@ -395,6 +395,8 @@ RobotConfig ConfigFromJson(const json& j, const std::string& source) {
       s.Integer("encoder_counts_per_rev", c.drive.sim.encoder_counts_per_rev, 0, 1 << 24);
       s.Number("noise_rad_s", c.drive.sim.noise_rad_s, 0, 1000);
       s.Unsigned("seed", c.drive.sim.seed);
+      s.Number("enable_delay_s", c.drive.sim.enable_delay_s, 0, 60);
+      s.Number("activate_timeout_s", c.drive.sim.activate_timeout_s, 0, 60, true);
       if (s.Has("faults")) {
         const json& faults = s.Raw("faults");
         if (!faults.is_array()) s.Fail("/drive/sim/faults", "must be an array of fault objects" + Got(faults));
@@ -564,7 +566,9 @@ json ConfigToJson(const RobotConfig& c) {
               {"max_accel_rad_s2", c.drive.sim.max_accel_rad_s2},
               {"encoder_counts_per_rev", c.drive.sim.encoder_counts_per_rev},
               {"noise_rad_s", c.drive.sim.noise_rad_s},
-              {"seed", c.drive.sim.seed}};
+              {"seed", c.drive.sim.seed},
+              {"enable_delay_s", c.drive.sim.enable_delay_s},
+              {"activate_timeout_s", c.drive.sim.activate_timeout_s}};
   // Shown only when set: a rehearsal setting, absent from ordinary configs.
   if (!c.drive.sim.faults.empty()) {
     json faults = json::array();

@@ -70,6 +70,11 @@ struct SimDriveSettings {
   /// Wheels whose simulated motor turns the wrong way (a swapped motor lead):
   /// the wheel moves at minus its command. Rehearses the dashboard's wheel check.
   std::vector<WheelIndex> inverted_wheels;
+  /// The simulated enable takes this long (a real drive's calibration or
+  /// brake release): the drive is "activating" meanwhile.
+  double enable_delay_s{0.0};
+  /// Activation fails (naming the wheels, "enable_timeout") beyond this.
+  double activate_timeout_s{5.0};
   bool operator==(const SimDriveSettings&) const = default;
 };
 

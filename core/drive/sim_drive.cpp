@@ -6,6 +6,7 @@
 #include <numbers>
 #include <stdexcept>
 #include <string>
+#include <thread>
 
 namespace mecanumd {
 namespace {
@@ -61,9 +62,32 @@ SimDrive::SimDrive(const SimDriveSettings& settings, std::size_t wheel_count, Si
   }
 }
 
-void SimDrive::Start() {
+void SimDrive::Configure() {
   command_rad_s_.fill(0.0);
+  lifecycle_.store(DriveLifecycle::kInactive, std::memory_order_release);
+}
+
+void SimDrive::Activate() {
+  if (lifecycle() == DriveLifecycle::kUnconfigured) throw std::logic_error("SimDrive::Activate: Configure() first");
+  if (settings_.enable_delay_s > settings_.activate_timeout_s) {
+    throw std::runtime_error("sim drive: every wheel still enabling after activate_timeout_s = " +
+                             std::to_string(settings_.activate_timeout_s) + " s (enable_delay_s = " +
+                             std::to_string(settings_.enable_delay_s) + " s)");
+  }
+  // Off the loop, before it runs: a slow enable is a slow start.
+  if (settings_.enable_delay_s > 0.0) std::this_thread::sleep_for(std::chrono::duration<double>(settings_.enable_delay_s));
+  command_rad_s_.fill(0.0);
+  activation_failed_ = false;
   active_.store(true, std::memory_order_release);
+  lifecycle_.store(DriveLifecycle::kActive, std::memory_order_release);
+}
+
+void SimDrive::BeginActivate() {
+  command_rad_s_.fill(0.0);
+  activating_s_ = 0.0;
+  activation_failed_ = false;
+  active_.store(false, std::memory_order_release);
+  lifecycle_.store(DriveLifecycle::kActivating, std::memory_order_release);
 }
 
 DriveStatus SimDrive::Write(const WheelVector& command_rad_s, double /*time_s*/, double /*period_s*/) {
@@ -77,6 +101,20 @@ DriveStatus SimDrive::Read(DriveFeedback& feedback, double time_s, double period
   InjectScriptedFaults(time_s);
   feedback.wheel_count = static_cast<std::uint8_t>(wheel_count_);
   const double dt = period_s > 0.0 ? period_s : 0.0;
+  // The non-blocking activation (BeginActivate, or a reset after it failed).
+  const DriveLifecycle state = lifecycle();
+  if (state == DriveLifecycle::kActivating || state == DriveLifecycle::kResetting) {
+    activating_s_ += dt;
+    if (settings_.enable_delay_s > settings_.activate_timeout_s) {
+      if (activating_s_ > settings_.activate_timeout_s) {
+        activation_failed_ = true;
+        lifecycle_.store(DriveLifecycle::kError, std::memory_order_release);
+      }
+    } else if (activating_s_ >= settings_.enable_delay_s) {
+      active_.store(true, std::memory_order_release);
+      lifecycle_.store(DriveLifecycle::kActive, std::memory_order_release);
+    }
+  }
   const bool active = active_.load(std::memory_order_acquire);
   // Exact step response of the first-order lag over dt (no Euler error).
   const double alpha =
@@ -131,11 +169,30 @@ DriveStatus SimDrive::Read(DriveFeedback& feedback, double time_s, double period
     feedback.position_rad[i] = 0.0;
     feedback.fault[i] = DriveFault::kNone;
   }
+  if (activation_failed_) {
+    const bool resetting = lifecycle() == DriveLifecycle::kResetting;
+    for (std::size_t i = 0; i < wheel_count_; ++i) {
+      feedback.fault[i] = resetting ? DriveFault::kNone : DriveFault::kDriveError;
+      feedback.fault_detail[i] = resetting ? nullptr : "enable_timeout";
+    }
+    return resetting ? DriveStatus::kInactive : DriveStatus::kFault;
+  }
+  for (std::size_t i = 0; i < kMaxWheels; ++i) feedback.fault_detail[i] = nullptr;
   if (!active) return DriveStatus::kInactive;
-  return AnyReportedFault() ? DriveStatus::kFault : DriveStatus::kOk;
+  const bool fault = AnyReportedFault();
+  const DriveLifecycle now = lifecycle();
+  if (fault && now == DriveLifecycle::kActive) lifecycle_.store(DriveLifecycle::kError, std::memory_order_release);
+  if (!fault && now == DriveLifecycle::kError) lifecycle_.store(DriveLifecycle::kActive, std::memory_order_release);
+  return fault ? DriveStatus::kFault : DriveStatus::kOk;
 }
 
 bool SimDrive::ClearFaults() {
+  if (activation_failed_) {
+    // The enable did not finish: run it again (the reset completes or fails in Read).
+    activating_s_ = 0.0;
+    lifecycle_.store(DriveLifecycle::kResetting, std::memory_order_release);
+    return false;
+  }
   bool clear = true;
   for (std::size_t i = 0; i < wheel_count_; ++i) {
     if (!corruption_persistent_[i].load(std::memory_order_acquire)) {
@@ -157,8 +214,9 @@ bool SimDrive::ClearFaults() {
   return clear;
 }
 
-bool SimDrive::Stop(std::chrono::milliseconds /*timeout*/) {
+bool SimDrive::Deactivate(std::chrono::milliseconds /*timeout*/) {
   active_.store(false, std::memory_order_release);
+  if (lifecycle() != DriveLifecycle::kUnconfigured) lifecycle_.store(DriveLifecycle::kInactive, std::memory_order_release);
   command_rad_s_.fill(0.0);
   speed_rad_s_.fill(0.0);
   return true;

@@ -18,6 +18,14 @@
 // go through the same injection, once each, at the first Read whose time_s
 // reaches their at_s.
 //
+// Lifecycle: Configure() checks nothing further (the constructor validated
+// the settings); the enable takes enable_delay_s: Activate() (off the loop)
+// sleeps that long, or refuses at once when it exceeds activate_timeout_s;
+// BeginActivate() counts it down in Read() time, so a stepping-mode loop sees
+// "activating" and then "active", or "error" with every wheel reported
+// kDriveError / "enable_timeout" when the delay exceeds the timeout. A
+// ClearFaults() after such a failure starts the activation again (resetting).
+//
 // Inverted wheels (SimDriveSettings::inverted_wheels): the motor of such a
 // wheel turns the wrong way, as with swapped motor leads: the wheel (and so
 // its measured speed and position) moves at minus the commanded speed.
@@ -48,7 +56,11 @@ class SimDrive final : public Drive {
   SimDrive(const SimDriveSettings& settings, std::size_t wheel_count, SimFaultSettings faults = {});
 
   [[nodiscard]] std::string_view kind() const override { return "sim"; }
-  void Start() override;
+  void Configure() override;
+  void Activate() override;
+  void BeginActivate() override;
+  [[nodiscard]] DriveLifecycle lifecycle() const override { return lifecycle_.load(std::memory_order_acquire); }
+  [[nodiscard]] bool fault_reset_pending() const override { return lifecycle() == DriveLifecycle::kResetting; }
   /// Stores the command (zero-order hold until the next Read). RT-safe.
   DriveStatus Write(const WheelVector& command_rad_s, double time_s, double period_s) override;
   /// Advances the simulation by `period_s` and returns the measurement. RT-safe.
@@ -56,7 +68,7 @@ class SimDrive final : public Drive {
   /// Clears every fault that was not injected with persistent = true. RT-safe.
   bool ClearFaults() override;
   /// Commands zero and deactivates; the simulator confirms at once.
-  bool Stop(std::chrono::milliseconds timeout) override;
+  bool Deactivate(std::chrono::milliseconds timeout) override;
 
   /// Any thread (lock-free): injects a fault on one wheel. kNone removes the
   /// injected fault (a fault already reported stays latched until ClearFaults).
@@ -80,6 +92,9 @@ class SimDrive final : public Drive {
   std::size_t wheel_count_{0};
   double encoder_step_rad_{0.0};  // 0: no quantization
   std::atomic<bool> active_{false};
+  std::atomic<DriveLifecycle> lifecycle_{DriveLifecycle::kUnconfigured};
+  double activating_s_{0.0};     // loop time spent activating (BeginActivate)
+  bool activation_failed_{false};
 
   // Loop thread only.
   std::array<double, kMaxWheels> command_rad_s_{};

@@ -144,7 +144,10 @@ void SocketCanDrive::Configure() {
   const double now = OffLoopNow();
   for (std::size_t i = 0; i < wheel_count_; ++i) nodes_[i]->BeginConfigure(now);
   const bool ok = RunOffLoopUntil([this] { return AllIn(NodePhase::kDisabled); }, settings_.startup_timeout_s, true);
-  if (ok) return;
+  if (ok) {
+    lifecycle_.store(DriveLifecycle::kInactive, std::memory_order_release);
+    return;
+  }
   for (std::size_t i = 0; i < wheel_count_; ++i) {
     if (nodes_[i]->phase() != NodePhase::kDisabled) {
       throw std::runtime_error("SocketCAN (" + settings_.interface + "): " + Describe(i) + "; not configured within " +
@@ -161,6 +164,7 @@ void SocketCanDrive::Activate() {
     active_ = true;
     time_base_s_ = OffLoopNow();
     last_now_s_ = time_base_s_;
+    lifecycle_.store(DriveLifecycle::kActive, std::memory_order_release);
     return;
   }
   std::string message;
@@ -184,9 +188,28 @@ void SocketCanDrive::Activate() {
                            std::to_string(settings_.startup_timeout_s) + " s");
 }
 
-void SocketCanDrive::Start() {
-  Configure();
-  Activate();
+void SocketCanDrive::BeginActivate() {
+  // Loop time 0 is now; the loop's Read/Write run the enable sequence.
+  time_base_s_ = OffLoopNow();
+  last_now_s_ = time_base_s_;
+  for (std::size_t i = 0; i < wheel_count_; ++i) nodes_[i]->BeginEnable(time_base_s_);
+  activate_started_s_ = time_base_s_;
+  activating_ = true;
+  active_ = true;
+  lifecycle_.store(DriveLifecycle::kActivating, std::memory_order_release);
+}
+
+void SocketCanDrive::ReadBusCounters(DriveBusCounters& out) const {
+  out.present = true;
+  out.tx_frames = counters_.tx_frames.load(std::memory_order_relaxed);
+  out.rx_frames = counters_.rx_frames.load(std::memory_order_relaxed);
+  out.tx_queue_full = counters_.tx_queue_full.load(std::memory_order_relaxed);
+  out.tx_errors = counters_.tx_errors.load(std::memory_order_relaxed);
+  out.rx_errors = counters_.rx_errors.load(std::memory_order_relaxed);
+  out.error_frames = counters_.error_frames.load(std::memory_order_relaxed);
+  out.bus_off = counters_.bus_off.load(std::memory_order_relaxed);
+  out.bus_cycles = counters_.can_cycles.load(std::memory_order_relaxed);
+  for (std::size_t i = 0; i < kMaxWheels; ++i) out.heartbeat_timeouts[i] = i < wheel_count_ ? nodes_[i]->heartbeat_timeouts() : 0;
 }
 
 bool SocketCanDrive::SendFrame(const can::Frame& f) {
@@ -272,10 +295,7 @@ void SocketCanDrive::CheckTimeouts(double now_s) {
 DriveStatus SocketCanDrive::Read(DriveFeedback& feedback, double time_s, double /*period_s*/) {
   feedback.wheel_count = static_cast<std::uint8_t>(wheel_count_);
   if (!active_) {
-    for (std::size_t i = 0; i < kMaxWheels; ++i) {
-      feedback.speed_rad_s[i] = 0.0;
-      feedback.fault[i] = DriveFault::kNone;
-    }
+    FillInactive(feedback);
     return DriveStatus::kInactive;
   }
   const double now = NodeTime(time_s);
@@ -283,12 +303,33 @@ DriveStatus SocketCanDrive::Read(DriveFeedback& feedback, double time_s, double 
   ++loop_cycle_;
   Drain(now);
   CheckTimeouts(now);  // found here, reported in this cycle's feedback
+  if (activating_) {
+    // The non-blocking activation: done when every node is enabled, failed
+    // at the first fault or at the timeout (reported as this cycle's fault).
+    if (AllIn(NodePhase::kEnabled)) {
+      activating_ = false;
+    } else if (!AnyFault() && now - activate_started_s_ > settings_.startup_timeout_s) {
+      for (std::size_t i = 0; i < wheel_count_; ++i) {
+        if (nodes_[i]->phase() != NodePhase::kEnabled) nodes_[i]->ForceFault(NodeFault::kEnableTimeout, now);
+      }
+    }
+    if (AnyFault()) activating_ = false;
+    if (activating_) {
+      lifecycle_.store(DriveLifecycle::kActivating, std::memory_order_release);
+      FillInactive(feedback);
+      return DriveStatus::kInactive;
+    }
+  }
   if (reset_pending_.load(std::memory_order_relaxed)) {
     bool enabling = false;
-    for (std::size_t i = 0; i < wheel_count_; ++i) enabling = enabling || nodes_[i]->phase() == NodePhase::kEnabling;
+    for (std::size_t i = 0; i < wheel_count_; ++i) {
+      const NodePhase p = nodes_[i]->phase();
+      enabling = enabling || p == NodePhase::kEnabling || p == NodePhase::kConfiguring;  // configuring: re-setup after a reboot
+    }
     if (enabling && now - reset_started_s_ > settings_.reset_timeout_s) {
       for (std::size_t i = 0; i < wheel_count_; ++i) {
-        if (nodes_[i]->phase() == NodePhase::kEnabling) nodes_[i]->ForceFault(NodeFault::kEnableTimeout, now);
+        const NodePhase p = nodes_[i]->phase();
+        if (p == NodePhase::kEnabling || p == NodePhase::kConfiguring) nodes_[i]->ForceFault(NodeFault::kEnableTimeout, now);
       }
       enabling = false;
     }
@@ -314,7 +355,20 @@ DriveStatus SocketCanDrive::Read(DriveFeedback& feedback, double time_s, double 
     feedback.fault[i] = DriveFault::kNone;
     feedback.fault_detail[i] = nullptr;
   }
+  lifecycle_.store(reset_pending_.load(std::memory_order_relaxed) ? DriveLifecycle::kResetting
+                   : fault                                        ? DriveLifecycle::kError
+                                                                  : DriveLifecycle::kActive,
+                   std::memory_order_release);
   return fault ? DriveStatus::kFault : DriveStatus::kOk;
+}
+
+void SocketCanDrive::FillInactive(DriveFeedback& feedback) const {
+  for (std::size_t i = 0; i < kMaxWheels; ++i) {
+    feedback.speed_rad_s[i] = i < wheel_count_ ? nodes_[i]->speed_rad_s() : 0.0;
+    feedback.position_rad[i] = i < wheel_count_ ? nodes_[i]->position_rad() : 0.0;
+    feedback.fault[i] = DriveFault::kNone;
+    feedback.fault_detail[i] = nullptr;
+  }
 }
 
 DriveStatus SocketCanDrive::Write(const WheelVector& command_rad_s, double time_s, double /*period_s*/) {
@@ -334,7 +388,8 @@ DriveStatus SocketCanDrive::Write(const WheelVector& command_rad_s, double time_
     sent_cycle_ = loop_cycle_;
     RunCanCycle(NodeTime(time_s), command_rad_s_.data());
   }
-  return AnyFault() ? DriveStatus::kFault : DriveStatus::kOk;
+  if (AnyFault()) return DriveStatus::kFault;
+  return activating_ ? DriveStatus::kInactive : DriveStatus::kOk;
 }
 
 bool SocketCanDrive::ClearFaults() {
@@ -349,12 +404,14 @@ bool SocketCanDrive::ClearFaults() {
   tx_failure_cycles_ = 0;
   reset_started_s_ = now;
   reset_pending_.store(true, std::memory_order_release);
+  lifecycle_.store(DriveLifecycle::kResetting, std::memory_order_release);
   return false;
 }
 
-bool SocketCanDrive::Stop(std::chrono::milliseconds timeout) {
+bool SocketCanDrive::Deactivate(std::chrono::milliseconds timeout) {
   if (!active_ && AllIn(NodePhase::kOff)) return true;
   active_ = false;
+  activating_ = false;
   const double timeout_s = std::chrono::duration<double>(timeout).count();
   // 1. Zero (RunCanCycle with no command sends zero) until standstill.
   (void)RunOffLoopUntil(
@@ -370,7 +427,9 @@ bool SocketCanDrive::Stop(std::chrono::milliseconds timeout) {
   // 2. Disable and wait for each drive to confirm.
   const double now = OffLoopNow();
   for (std::size_t i = 0; i < wheel_count_; ++i) nodes_[i]->BeginDisable(now);
-  return RunOffLoopUntil([this] { return AllIn(NodePhase::kDisabled); }, timeout_s / 2, false);
+  const bool confirmed = RunOffLoopUntil([this] { return AllIn(NodePhase::kDisabled); }, timeout_s / 2, false);
+  if (lifecycle() != DriveLifecycle::kUnconfigured) lifecycle_.store(DriveLifecycle::kInactive, std::memory_order_release);
+  return confirmed;
 }
 
 }  // namespace mecanumd

@@ -9,6 +9,9 @@
 //  - Activate() (off the loop): every node through its enable sequence
 //    within startup_timeout_s; otherwise throws naming the wheel, its node,
 //    its phase and last reported state. Start() = Configure() + Activate().
+//    BeginActivate() instead starts the enable sequence and returns; Read()
+//    and Write() on the loop run it (activating) until every node is enabled
+//    (active) or startup_timeout_s passes (error: enable_timeout).
 //  - On the loop: Read() drains received frames (never waits); Write() on
 //    every divider-th loop cycle (loop.rate_hz / can_rate_hz) queues the
 //    cycle's frames without blocking: a full TX queue is counted, never
@@ -67,16 +70,17 @@ class SocketCanDrive final : public Drive {
   ~SocketCanDrive() override;
 
   [[nodiscard]] std::string_view kind() const override { return "socketcan"; }
-  void Start() override;
+  void Configure() override;
+  void Activate() override;
+  void BeginActivate() override;
+  [[nodiscard]] DriveLifecycle lifecycle() const override { return lifecycle_.load(std::memory_order_acquire); }
+  void ReadBusCounters(DriveBusCounters& out) const override;
   DriveStatus Write(const WheelVector& command_rad_s, double time_s, double period_s) override;
   DriveStatus Read(DriveFeedback& feedback, double time_s, double period_s) override;
   bool ClearFaults() override;
-  bool Stop(std::chrono::milliseconds timeout) override;
+  bool Deactivate(std::chrono::milliseconds timeout) override;
   [[nodiscard]] bool fault_reset_pending() const override { return reset_pending_.load(std::memory_order_acquire); }
   [[nodiscard]] bool reports_positions() const override { return true; }
-
-  void Configure();
-  void Activate();
 
   // ---- inspection (tests, logs) ----
   [[nodiscard]] std::size_t wheel_count() const { return wheel_count_; }
@@ -94,6 +98,7 @@ class SocketCanDrive final : public Drive {
   void CheckTimeouts(double now_s);
   void HandleErrorFrame(const can::Frame& f, double now_s);
   void ForceAll(can::NodeFault fault, double now_s);
+  void FillInactive(DriveFeedback& feedback) const;
   bool SendFrame(const can::Frame& f);
   [[nodiscard]] double OffLoopNow() const;
   void OffLoopWait(double now_s);
@@ -125,6 +130,9 @@ class SocketCanDrive final : public Drive {
   double next_controller_heartbeat_s_{0.0};
   double reset_started_s_{0.0};
   bool active_{false};
+  bool activating_{false};  // BeginActivate: the loop runs the enable sequence
+  double activate_started_s_{0.0};
+  std::atomic<DriveLifecycle> lifecycle_{DriveLifecycle::kUnconfigured};
   std::atomic<bool> reset_pending_{false};
 };
 

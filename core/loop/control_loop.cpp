@@ -243,11 +243,21 @@ bool ControlLoop::running() const {
 
 double ControlLoop::rate_hz() const { return impl_->settings.rate_hz; }
 
-void ControlLoop::Start() {
+void ControlLoop::Start(Activation activation) {
   if (impl_->state.load() != LoopState::kConstructed) {
     throw std::logic_error("ControlLoop::Start: already started (or shut down)");
   }
-  impl_->drive->Start();
+  Drive& drive = *impl_->drive;
+  drive.Configure();
+  if (activation == Activation::kBeforeLoop) {
+    drive.Activate();
+  } else {
+    drive.BeginActivate();
+  }
+  // The snapshot before the first cycle shows the drive as it now is.
+  Telemetry initial = impl_->telemetry.Load();
+  impl_->controller.FillTelemetry(0.0, initial);
+  impl_->telemetry.Store(initial);
   impl_->state.store(LoopState::kStepping);
 }
 
@@ -300,7 +310,7 @@ bool ControlLoop::Shutdown(std::chrono::milliseconds timeout) {
     }
   }
   impl_->state.store(LoopState::kStopped);
-  impl_->drive_stop_result = impl_->drive->Stop(timeout);
+  impl_->drive_stop_result = impl_->drive->Deactivate(timeout);
   return impl_->drive_stop_result;
 }
 

@@ -108,9 +108,16 @@ class ControlLoop {
 
   // ---- control of the lifecycle (one non-RT thread) ----
 
-  /// Starts the drive (throws std::runtime_error if it cannot). Required
-  /// before Step() or RunThread().
-  void Start();
+  /// How Start() activates the drive.
+  enum class Activation : std::uint8_t {
+    kBeforeLoop,  ///< Start() waits until the drive is active (or throws naming what did not come up)
+    kInLoop,      ///< Start() only begins it; every cycle polls it (the state shows "activating")
+  };
+
+  /// Drives the drive's lifecycle through the seam: Configure(), then
+  /// Activate() (kBeforeLoop) or BeginActivate() (kInLoop). Throws
+  /// std::runtime_error if the drive cannot. Required before Step() or RunThread().
+  void Start(Activation activation = Activation::kBeforeLoop);
 
   /// Stepping mode: one cycle with a fixed dt and simulated time. Same code
   /// path as the thread's cycle. Must not be mixed with RunThread().
@@ -121,7 +128,7 @@ class ControlLoop {
   RealtimeReport RunThread();
 
   /// Ramps the wheels to zero (estop deceleration), stops the thread, then
-  /// tells the drive to stop and waits for its confirmation or `timeout`.
+  /// deactivates the drive (zero, disable) and waits for its confirmation or `timeout`.
   /// Returns true if the drive confirmed.
   /// In stepping mode the same ramp runs inline at the nominal period.
   /// Idempotent (a second call returns the first result).

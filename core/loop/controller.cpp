@@ -395,6 +395,8 @@ void Controller::FillTelemetry(double time_s, Telemetry& out) const {
   out.plan_received_id = plan_.received_id();
   out.plan = plan_.telemetry();
   out.fault_reset_pending = reset_pending_;
+  out.drive_state = drive_.lifecycle();
+  drive_.ReadBusCounters(out.bus);
   out.odometry_source = use_positions_ ? OdometrySource::kWheelPositions : OdometrySource::kWheelSpeeds;
 }
 

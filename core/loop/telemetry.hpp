@@ -131,6 +131,10 @@ struct Telemetry {
   /// A fault reset was asked for and the drive is still carrying it out.
   bool fault_reset_pending{false};
   OdometrySource odometry_source{OdometrySource::kWheelSpeeds};
+  /// The drive's lifecycle state this cycle.
+  DriveLifecycle drive_state{DriveLifecycle::kUnconfigured};
+  /// The bus backend's counters (present = false for the simulator).
+  DriveBusCounters bus;
 
   /// plan_id of the last kPlan command the loop handled (taken or refused):
   /// with `plan`, tells the server when a trajectory slot is free again.

@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include <array>
+#include <tuple>
 #include <iterator>
 
 namespace mecanumd::server {
@@ -104,6 +105,36 @@ void RobotMetrics(Exposition& out, const Telemetry& t, const ChassisKinematics& 
   }
 }
 
+// The drive's lifecycle and, for a bus backend, its CAN counters (from the
+// telemetry snapshot: the loop copies them each cycle, no lock).
+void DriveMetrics(Exposition& out, const Telemetry& t, const ChassisKinematics& kinematics) {
+  out.Family("mecanumd_drive_lifecycle", "gauge", "1 for the drive's current lifecycle state, 0 for the others.");
+  for (DriveLifecycle s : {DriveLifecycle::kUnconfigured, DriveLifecycle::kInactive, DriveLifecycle::kActivating, DriveLifecycle::kActive,
+                           DriveLifecycle::kError, DriveLifecycle::kResetting}) {
+    out.Sample("mecanumd_drive_lifecycle", fmt::format("state=\"{}\"", DriveLifecycleName(s)), t.drive_state == s ? 1.0 : 0.0);
+  }
+  if (!t.bus.present) return;
+  const DriveBusCounters& b = t.bus;
+  const std::array<std::tuple<const char*, const char*, std::uint64_t>, 8> counters{{
+      {"mecanumd_can_tx_frames_total", "CAN frames queued to the interface.", b.tx_frames},
+      {"mecanumd_can_rx_frames_total", "CAN frames received (error frames included).", b.rx_frames},
+      {"mecanumd_can_tx_queue_full_total", "CAN frames dropped because the TX queue was full (ENOBUFS/EAGAIN); never retried.", b.tx_queue_full},
+      {"mecanumd_can_tx_errors_total", "CAN frames the interface refused with another error.", b.tx_errors},
+      {"mecanumd_can_rx_errors_total", "Errors reading the CAN interface.", b.rx_errors},
+      {"mecanumd_can_error_frames_total", "CAN error frames received.", b.error_frames},
+      {"mecanumd_can_bus_off_total", "Times the CAN controller reported bus-off.", b.bus_off},
+      {"mecanumd_can_cycles_total", "CAN I/O cycles run (loop cycles / divider).", b.bus_cycles},
+  }};
+  for (const auto& [name, help, value] : counters) {
+    out.Family(name, "counter", help);
+    out.Sample(name, "", value);
+  }
+  out.Family("mecanumd_can_heartbeat_timeouts_total", "counter", "Times a drive node's heartbeat was declared lost, by wheel.");
+  for (std::size_t i = 0; i < t.wheel_count && i < kinematics.wheel_count(); ++i) {
+    out.Sample("mecanumd_can_heartbeat_timeouts_total", fmt::format("wheel=\"{}\"", Label(kinematics.wheels()[i].name)), b.heartbeat_timeouts[i]);
+  }
+}
+
 void HttpCounts(Exposition& out, const HttpMetrics& metrics) {
   out.Family("mecanumd_http_requests_total", "counter", "HTTP requests answered, by route pattern, method and status.");
   for (const auto& row : metrics.Snapshot()) {
@@ -155,6 +186,7 @@ void RegisterMetricsRoutes(Router& router, const RouteContext& ctx) {
     const Telemetry t = ctx.loop.ReadTelemetry();
     LoopMetrics(out, t);
     RobotMetrics(out, t, *ctx.config.kinematics());
+    DriveMetrics(out, t, *ctx.config.kinematics());
     HttpCounts(out, ctx.metrics);
     HttpEdgeMetrics(out, ctx.metrics.EdgeSnapshot());
     WsMetrics(out, ctx.options.ws_stats ? ctx.options.ws_stats() : WsStats{});

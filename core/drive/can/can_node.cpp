@@ -20,6 +20,7 @@ const char* NodeFaultName(NodeFault f) {
     case NodeFault::kBusOff: return "bus_off";
     case NodeFault::kBusError: return "bus_error";
     case NodeFault::kTxFailed: return "tx_failed";
+    case NodeFault::kRebooted: return "drive_rebooted";
   }
   return "";
 }
@@ -52,6 +53,7 @@ DriveFault ToDriveFault(NodeFault f) {
     case NodeFault::kEnableTimeout:
     case NodeFault::kEnableRefused:
     case NodeFault::kConfigRefused:
+    case NodeFault::kRebooted:
     case NodeFault::kLeftOperational: return DriveFault::kDriveError;
   }
   return DriveFault::kDriveError;
@@ -68,6 +70,7 @@ void CanNode::CheckTimeouts(double now_s) {
   // Heartbeat monitoring starts with the first heartbeat (as a CiA 301 consumer does).
   const double lost_after_s = timing_.heartbeat_lost_periods * timing_.heartbeat_period_s;
   if (last_heartbeat_s_ >= 0.0 && now_s - last_heartbeat_s_ > lost_after_s) {
+    ++heartbeat_timeouts_;
     Fault(NodeFault::kHeartbeatLost, now_s);
     return;
   }

@@ -39,6 +39,7 @@ enum class NodeFault : std::uint8_t {
   kBusOff,              ///< the CAN controller went bus-off
   kBusError,            ///< error frames: no ACK, TX timeout, error passive
   kTxFailed,            ///< frames could not be queued for too many consecutive CAN cycles
+  kRebooted,            ///< the drive sent its boot-up message: its configuration is gone
 };
 
 [[nodiscard]] const char* NodeFaultName(NodeFault f);
@@ -94,6 +95,8 @@ class CanNode {
   [[nodiscard]] double speed_rad_s() const { return speed_rad_s_; }
   [[nodiscard]] double position_rad() const { return position_rad_; }
   [[nodiscard]] bool heartbeat_seen() const { return heard_; }
+  /// Times this node's heartbeat was declared lost since start.
+  [[nodiscard]] std::uint64_t heartbeat_timeouts() const { return heartbeat_timeouts_; }
   /// The protocol's own state as last reported (ODrive axis state; CiA 402
   /// statusword) and its name, for start-up messages and the logs.
   [[nodiscard]] virtual std::uint32_t reported_state() const = 0;
@@ -129,6 +132,7 @@ class CanNode {
 
  private:
   bool heard_{false};
+  std::uint64_t heartbeat_timeouts_{0};
   NodePhase phase_{NodePhase::kOff};
   double phase_since_s_{0.0};
   NodeFault fault_{NodeFault::kNone};

@@ -60,6 +60,15 @@ void Cia402Node::OnBeginEnable(double now_s) { enable_began_s_ = now_s; }
 void Cia402Node::OnBeginDisable(double) { sent_preop_on_disable_ = false; }
 
 void Cia402Node::OnBeginReset(double now_s) {
+  if (needs_setup_) {
+    // The drive rebooted: its modes, heartbeat consumer and PDO mapping are
+    // the defaults again. Configure it as at start-up, then enable.
+    SetPhase(NodePhase::kConfiguring, now_s);
+    OnBeginConfigure(now_s);
+    enable_after_setup_ = true;
+    have_statusword_ = false;
+    return;
+  }
   enable_began_s_ = now_s;
   // The next statusword decides; an old "enabled" must not complete the reset.
   have_statusword_ = false;
@@ -71,7 +80,16 @@ void Cia402Node::OnFrame(const Frame& f, double now_s) {
   if (const auto hb = cia402::DecodeHeartbeat(f, node_id_)) {
     NoteHeartbeat(now_s);
     nmt_state_ = *hb;
-    if (phase() == NodePhase::kEnabled && nmt_state_ != NmtState::kOperational) {
+    const NodePhase p = phase();
+    if (nmt_state_ == NmtState::kBootUp && p != NodePhase::kOff && p != NodePhase::kConfiguring) {
+      needs_setup_ = true;
+      Fault(NodeFault::kRebooted, now_s);
+    } else if (nmt_state_ == NmtState::kPreOperational && (p == NodePhase::kEnabled || p == NodePhase::kFault)) {
+      // Pre-operational under us (a reboot whose boot-up message was lost,
+      // or an NMT master elsewhere): configure again before enabling.
+      needs_setup_ = true;
+      Fault(NodeFault::kLeftOperational, now_s, static_cast<std::uint32_t>(nmt_state_));
+    } else if (p == NodePhase::kEnabled && nmt_state_ != NmtState::kOperational) {
       Fault(NodeFault::kLeftOperational, now_s, static_cast<std::uint32_t>(nmt_state_));
     }
     return;
@@ -150,7 +168,17 @@ void Cia402Node::TickPhase(double now_s, double command_rad_s, NodeFrames& out) 
         start_sent_s_ = now_s;
         return;
       }
-      if (nmt_state_ == NmtState::kOperational && HeartbeatSince(start_sent_s_)) SetPhase(NodePhase::kDisabled, now_s);
+      if (nmt_state_ == NmtState::kOperational && HeartbeatSince(start_sent_s_)) {
+        needs_setup_ = false;
+        if (enable_after_setup_) {
+          enable_after_setup_ = false;
+          SetPhase(NodePhase::kEnabling, now_s);
+          OnBeginEnable(now_s);
+          sent_start_ = true;  // just started
+        } else {
+          SetPhase(NodePhase::kDisabled, now_s);
+        }
+      }
       return;
     case NodePhase::kEnabling: {
       if (nmt_state_ != NmtState::kOperational && !sent_start_) {

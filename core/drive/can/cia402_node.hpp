@@ -11,6 +11,10 @@
 //   disable:   target 0 with controlword 0x0006; then NMT enter pre-operational
 //   reset:     NMT start if needed, the enable sequence from fault reset; done only
 //              with a heartbeat "operational" received after the reset began
+//   reboot:    a boot-up message (0x700+id, 0x00) or a heartbeat "pre-operational"
+//              means the drive lost (or may have lost) its configuration: a fault
+//              (drive_rebooted / left_operational), and the reset runs the whole
+//              configure sequence again (SDO writes, NMT start) before enabling
 
 #include "core/drive/can/can_node.hpp"
 #include "core/drive/can/cia402_protocol.hpp"
@@ -44,6 +48,8 @@ class Cia402Node final : public CanNode {
   [[nodiscard]] cia402::NmtState nmt_state() const { return nmt_state_; }
   /// The configuration writes, in order (tests check them frame by frame).
   [[nodiscard]] std::size_t sdo_step_count() const { return sdo_count_; }
+  /// The next reset re-runs the configuration first (the drive rebooted).
+  [[nodiscard]] bool needs_setup() const { return needs_setup_; }
   [[nodiscard]] const SdoStep& sdo_step(std::size_t i) const { return sdo_[i]; }
 
  protected:
@@ -69,6 +75,8 @@ class Cia402Node final : public CanNode {
   bool sent_start_{false};
   double start_sent_s_{0.0};
 
+  bool needs_setup_{false};      // rebooted / left pre-operational: configure again before enabling
+  bool enable_after_setup_{false};  // a reset's re-configuration goes on to the enable sequence
   bool have_statusword_{false};
   std::uint16_t statusword_{0};
   std::uint16_t last_controlword_{0};

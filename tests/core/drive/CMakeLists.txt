@@ -16,6 +16,7 @@ mecanumd_can_test(can_protocol_test can/can_protocol_test.cpp)
 mecanumd_can_test(can_socket_test can/can_socket_test.cpp)
 mecanumd_can_test(socketcan_drive_test can/socketcan_drive_test.cpp)
 mecanumd_can_test(socketcan_loop_test can/socketcan_loop_test.cpp)
+mecanumd_can_test(socketcan_lifecycle_test can/socketcan_lifecycle_test.cpp)
 # Replaces the global operator new/delete: its own binary.
 mecanumd_can_test(socketcan_allocation_test can/socketcan_allocation_test.cpp)
 target_link_libraries(socketcan_allocation_test PRIVATE ${CMAKE_DL_LIBS})

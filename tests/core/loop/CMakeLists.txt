@@ -18,6 +18,7 @@ mecanumd_loop_test(loop_pieces_test accel_limit_test.cpp latency_stats_test.cpp)
 mecanumd_loop_test(sim_drive_test sim_drive_test.cpp)
 mecanumd_loop_test(control_loop_test control_loop_test.cpp)
 mecanumd_loop_test(control_loop_thread_test control_loop_thread_test.cpp)
+mecanumd_loop_test(drive_lifecycle_test drive_lifecycle_test.cpp)
 mecanumd_loop_test(realtime_test realtime_test.cpp)
 # Planned motion in the loop: labels loop and motion.
 add_executable(plan_tracking_test plan_tracking_test.cpp)

@@ -565,7 +565,10 @@ class NotReadyDrive final : public Drive {
  public:
   explicit NotReadyDrive(std::size_t wheels) : wheels_(wheels) {}
   [[nodiscard]] std::string_view kind() const override { return "test"; }
-  void Start() override {}
+  void Configure() override {}
+  void Activate() override {}
+  void BeginActivate() override {}
+  [[nodiscard]] DriveLifecycle lifecycle() const override { return ready_ ? DriveLifecycle::kActive : DriveLifecycle::kActivating; }
   DriveStatus Write(const WheelVector& command_rad_s, double, double) override {
     last_command_ = command_rad_s;
     return ready_ ? DriveStatus::kOk : DriveStatus::kInactive;
@@ -575,7 +578,7 @@ class NotReadyDrive final : public Drive {
     return ready_ ? DriveStatus::kOk : DriveStatus::kInactive;
   }
   bool ClearFaults() override { return true; }
-  bool Stop(std::chrono::milliseconds) override { return true; }
+  bool Deactivate(std::chrono::milliseconds) override { return true; }
   bool ready_{true};
   WheelVector last_command_;
   std::size_t wheels_;

@@ -250,6 +250,20 @@ void SimCia402::OnFrame(const Frame& f, double now_s, Outbox& out) {
   }
 }
 
+void SimCia402::Reboot() {
+  objects_.clear();
+  nmt_ = cia402::NmtState::kPreOperational;
+  state_ = cia402::State402::kSwitchOnDisabled;
+  rpdo_pending_ = false;
+  controlword_ = 0;
+  pending_cw_prev_ = 0;
+  target_units_ = 0;
+  enable_at_s_ = -1.0;
+  consumer_last_s_ = -1.0;
+  vel_turns_s_ = 0.0;
+  booted_ = false;
+}
+
 void SimCia402::SendEmcy(std::uint16_t code, Outbox& out) { Send(out, cia402::EncodeEmcy(node_id_, {code, 0x01})); }
 
 void SimCia402::RaiseError(std::uint32_t code, double, Outbox& out) {
@@ -260,6 +274,7 @@ void SimCia402::RaiseError(std::uint32_t code, double, Outbox& out) {
 void SimCia402::Step(double now_s, Outbox& out) {
   if (!booted_) {
     booted_ = true;
+    ++boots_;
     Send(out, cia402::HeartbeatFrame(node_id_, cia402::NmtState::kBootUp));
     next_heartbeat_s_ = now_s;
   }

@@ -111,6 +111,12 @@ class SimCia402 final : public SimNode {
   void RaiseError(std::uint32_t code, double now_s, Outbox& out) override;
   /// Only the EMCY frame, no state change.
   void SendEmcy(std::uint16_t code, Outbox& out);
+  /// A power cycle or watchdog reset of the drive: the object dictionary
+  /// goes back to its defaults (no PDO mapping, no heartbeat consumer, mode
+  /// 0), the power stage is off and the motor stops; it sends its boot-up
+  /// message (0x700 + id, 0x00) at the next Step and is pre-operational.
+  void Reboot();
+  [[nodiscard]] int boots() const { return boots_; }
   /// The statusword fault bit without an EMCY.
   void SetFaultState() { state_ = cia402::State402::kFault; }
   [[nodiscard]] cia402::State402 state() const { return state_; }
@@ -137,6 +143,7 @@ class SimCia402 final : public SimNode {
   std::int32_t target_units_{0};
   double enable_at_s_{-1.0};
   bool booted_{false};
+  int boots_{0};
   double next_heartbeat_s_{0.0};
   double consumer_last_s_{-1.0};  // last heartbeat of the consumed (controller) node
 };

@@ -65,9 +65,9 @@ struct CanRig {
   }
 
   /// Moves the drive into a ControlLoop (stepping mode); Start() as the loop does.
-  ControlLoop& MakeLoop() {
+  ControlLoop& MakeLoop(ControlLoop::Activation activation = ControlLoop::Activation::kBeforeLoop) {
     loop = std::make_unique<ControlLoop>(config, std::move(owned_drive));
-    loop->Start();
+    loop->Start(activation);
     return *loop;
   }
 
