@@ -8,6 +8,7 @@
 #include "core/drive/socketcan_drive.hpp"
 #include "core/loop/control_loop.hpp"
 
+#include <cmath>
 #include <memory>
 #include <string>
 #include <vector>
@@ -44,6 +45,14 @@ inline RobotConfig CanConfig(CanProtocol protocol, double loop_rate_hz = 100.0, 
     s.wheels.push_back(w);
   }
   return c;
+}
+
+/// The commanded velocity in a host frame (ODrive Set_Input_Vel or CiA 402
+/// RPDO1, in the drive's units), or NaN for any other frame.
+inline double CommandIn(const can::Frame& f, CanProtocol p) {
+  const std::uint32_t id = can::StandardId(f);
+  if (p == CanProtocol::kOdrive) return can::odrive::CmdOf(id) == can::odrive::kSetInputVel ? can::GetF32(f, 0) : NAN;
+  return (id & 0x780) == can::cia402::kRpdo1Base ? can::GetI32(f, 2) : NAN;
 }
 
 /// The drive, the simulated bus and the shared simulated clock.

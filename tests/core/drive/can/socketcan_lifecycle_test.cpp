@@ -25,13 +25,11 @@ using testing::CanRig;
 using testing::SimpleCommand;
 using testing::TwistCommand;
 namespace cia402 = can::cia402;
-namespace odrive = can::odrive;
 
 // Any host frame carrying a non-zero velocity command.
 bool MovesAWheel(const can::Frame& f, CanProtocol p) {
-  const std::uint32_t id = can::StandardId(f);
-  if (p == CanProtocol::kOdrive) return odrive::CmdOf(id) == odrive::kSetInputVel && can::GetF32(f, 0) != 0.0F;
-  return id > cia402::kRpdo1Base && id < cia402::kRpdo1Base + 0x80 && can::GetI32(f, 2) != 0;
+  const double v = testing::CommandIn(f, p);
+  return !std::isnan(v) && v != 0.0;
 }
 
 TEST(SocketCanLifecycle, ASlowEnableIsPolledByTheLoopAndHoldsZeroUntilActive) {

@@ -34,12 +34,7 @@ using testing::TwistCommand;
 namespace odrive = can::odrive;
 namespace cia402 = can::cia402;
 
-// The commanded velocity in a host frame (ODrive Set_Input_Vel or CiA 402 RPDO1), or NaN.
-double CommandIn(const can::Frame& f, CanProtocol p) {
-  const std::uint32_t id = can::StandardId(f);
-  if (p == CanProtocol::kOdrive) return odrive::CmdOf(id) == odrive::kSetInputVel ? can::GetF32(f, 0) : NAN;
-  return (id & 0x780) == cia402::kRpdo1Base ? can::GetI32(f, 2) : NAN;
-}
+using testing::CommandIn;
 
 TEST(SocketCanLoop, TwistBecomesTheInverseKinematicsInVelocityFrames) {
   for (CanProtocol p : {CanProtocol::kOdrive, CanProtocol::kCia402}) {
