@@ -1,6 +1,7 @@
 #include "server/http/head_scanner.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cstring>
 
 namespace mecanumd::server {
@@ -164,6 +165,32 @@ HeadVerdict HeadScanner::Finish(std::size_t head_end) {
   head_.body_bytes = static_cast<std::size_t>(content_length_);
   done_ = HeadVerdict::kComplete;
   return done_;
+}
+
+bool OfferGzipOnly(std::string& request, std::size_t head_bytes) {
+  static constexpr std::string_view kName = "accept-encoding:";
+  bool changed = false;
+  std::size_t line = request.find("\r\n");  // the first header line starts after the request line
+  while (line != std::string::npos && line + 2 < head_bytes) {
+    const std::size_t begin = line + 2;
+    const std::size_t end = request.find("\r\n", begin);
+    if (end == std::string::npos || end > head_bytes) break;
+    const std::string_view header(request.data() + begin, end - begin);
+    if (header.size() >= kName.size() && IEquals(header.substr(0, kName.size()), kName)) {
+      std::string value(header.substr(kName.size()));
+      for (char& c : value) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+      const std::string offer = value.find("gzip") != std::string::npos ? " gzip" : " identity";
+      if (TrimOws(value) != TrimOws(offer)) {
+        request.replace(begin + kName.size(), end - begin - kName.size(), offer);
+        head_bytes = head_bytes + offer.size() - (end - begin - kName.size());
+        changed = true;
+      }
+      line = request.find("\r\n", begin);
+    } else {
+      line = end;
+    }
+  }
+  return changed;
 }
 
 }  // namespace mecanumd::server

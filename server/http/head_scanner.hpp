@@ -42,6 +42,14 @@ struct RequestHead {
   [[nodiscard]] std::size_t total_bytes() const { return head_bytes + body_bytes; }
 };
 
+/// Debian's cpp-httplib is built with Brotli and picks it whenever a client
+/// offers "br" (every browser does), at quality 11: 1.2 to 2 s for a 100 kB
+/// plan preview on the robot's computer, against 40 ms for gzip. Rewrites the
+/// request's Accept-Encoding headers in place to offer gzip only (or
+/// identity), so httplib answers with gzip. `head_bytes`: the head's length.
+/// Returns whether it changed anything.
+bool OfferGzipOnly(std::string& request, std::size_t head_bytes);
+
 /// Incremental: call Scan with the connection's buffer each time bytes are
 /// appended to it; only the new bytes are examined. Reset after the request
 /// has been taken out of the buffer (the buffer then starts with the next one).

@@ -382,6 +382,8 @@ void HttpFront::Impl::WorkerLoop() {
       job = std::move(queue.front());
       queue.pop_front();
     }
+    const std::size_t head_end = job.request.find("\r\n\r\n");
+    if (head_end != std::string::npos) OfferGzipOnly(job.request, head_end + 4);
     Done d{job.id, server.Process(job.request, job.peer, job.close, job.continue_sent)};
     {
       std::lock_guard lock(done_mutex);

@@ -9,6 +9,7 @@ import { Plots } from "./plots.js";
 import { WheelCheck } from "./wheelcheck.js";
 import { Health } from "./health.js";
 import { ConfigPanel } from "./config_panel.js";
+import { GotoPanel } from "./goto.js";
 
 const $ = (id) => document.getElementById(id);
 
@@ -21,11 +22,12 @@ const plots = new Plots();
 const wheelCheck = new WheelCheck(conn);
 const health = new Health(conn, api);
 const configPanel = new ConfigPanel(api);
+const gotoPanel = new GotoPanel(api, topView, $("goto-slot"));
 let watchOnly = false;
 let estopLatched = false;
 
 // For the browser tests and for curious users: the newest telemetry and state.
-window.mecanumd = { api, conn, teleop, topView, region, plots, wheelCheck, telemetry: null };
+window.mecanumd = { api, conn, teleop, topView, region, plots, wheelCheck, gotoPanel, telemetry: null };
 
 // ---- Token: asked once, kept for the session (sessionStorage). ----
 
@@ -180,6 +182,7 @@ conn.addEventListener("telemetry", (e) => {
   const t = e.detail;
   window.mecanumd.telemetry = t;
   topView.update(t);
+  gotoPanel.update(t);
   region.update(t);
   plots.push(t, region.requested());
   wheelCheck.onTelemetry(t);
@@ -207,6 +210,7 @@ conn.addEventListener("telemetry", (e) => {
     showBanner(null);
   }
   teleop.setBlocked(watchOnly ? "watch-only" : t.estop ? "e-stop latched" : null);
+  gotoPanel.setBlocked(watchOnly ? "watch-only" : t.estop ? "e-stop latched" : t.mode === "fault" ? "fault" : null);
 });
 
 async function boot() {

@@ -193,7 +193,8 @@ export class Teleop extends EventTarget {
 
   send() {
     const t = this.twist();
-    const msg = { type: "twist", vx: t.vx, vy: t.vy, wz: t.wz, frame: this.frame };
+    // The operator's hand on the stick takes over from a running plan (preempt).
+    const msg = { type: "twist", vx: t.vx, vy: t.vy, wz: t.wz, frame: this.frame, preempt: true };
     this.requestOut.textContent = `vx ${t.vx.toFixed(2)}  vy ${t.vy.toFixed(2)}  wz ${t.wz.toFixed(2)} (${this.frame})`;
     if (!this.conn.send(msg)) this.requestOut.textContent = "not connected";
   }

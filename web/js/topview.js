@@ -3,7 +3,8 @@
 // its position and heading beta, with lines along the axis of the roller on
 // the floor, at beta + gamma), an arrow per wheel for its rim speed (measured
 // filled, commanded outlined; red when they point opposite ways), and the
-// heading. A click picks a target point (kept for the motion API's go-to).
+// heading. A click picks a target point (goto.js plans a go-to there) and the
+// planned path is drawn: dashed while previewed, solid while it runs.
 
 import { HiDpiCanvas, niceStep, arrow } from "./canvas.js";
 
@@ -22,8 +23,10 @@ export class TopView {
     this.target = null;
     this.gotoSlot = document.getElementById("goto-slot");
     this.poseOut = document.getElementById("pose-readout");
-    /** Set by the motion feature: (x, y) => void. Null until the server has a go-to. */
+    /** Set by the go-to panel (goto.js): (x, y) => void. */
     this.onTarget = null;
+    /** The planned path to draw: {points: [{x, y, theta}], kind: "preview" | "running"}, or null. */
+    this.plan = null;
     this.view = new HiDpiCanvas(canvas, (ctx, w, h) => this.draw(ctx, w, h));
     document.getElementById("zoom-in").addEventListener("click", () => this.setZoom(this.zoom * 1.5));
     document.getElementById("zoom-out").addEventListener("click", () => this.setZoom(this.zoom / 1.5));
@@ -44,6 +47,11 @@ export class TopView {
 
   setZoom(z) {
     this.zoom = Math.min(20, Math.max(0.05, z));
+    this.view.request();
+  }
+
+  setPlan(points, kind = "preview") {
+    this.plan = points && points.length ? { points, kind } : null;
     this.view.request();
   }
 
@@ -134,6 +142,18 @@ export class TopView {
       ctx.beginPath();
       this.trail.forEach((p, i) => (i ? ctx.lineTo(sx(p.x), sy(p.y)) : ctx.moveTo(sx(p.x), sy(p.y))));
       ctx.stroke();
+    }
+
+    // Planned path (go-to): dashed while only previewed.
+    if (this.plan) {
+      ctx.save();
+      ctx.strokeStyle = "#7c3aed";
+      ctx.lineWidth = 2;
+      if (this.plan.kind === "preview") ctx.setLineDash([6, 5]);
+      ctx.beginPath();
+      this.plan.points.forEach((p, i) => (i ? ctx.lineTo(sx(p.x), sy(p.y)) : ctx.moveTo(sx(p.x), sy(p.y))));
+      ctx.stroke();
+      ctx.restore();
     }
 
     // Target marker (click).

@@ -201,5 +201,28 @@ TEST(HeadScanner, AVerdictStaysOnceGiven) {
   EXPECT_EQ(s.Scan(buffer), HeadVerdict::kLengthRequired);
 }
 
+TEST(OfferGzipOnly, ABrowsersOfferBecomesGzipAndTheBodyIsUntouched) {
+  const std::string body = R"({"x_m":1,"y_m":2})";
+  std::string request = "POST /api/v1/motion/plan HTTP/1.1\r\nHost: a\r\naccept-encoding: gzip, deflate, br, zstd\r\n"
+                        "Content-Length: " + std::to_string(body.size()) + "\r\n\r\n" + body;
+  const std::size_t head = request.find("\r\n\r\n") + 4;
+  EXPECT_TRUE(OfferGzipOnly(request, head));
+  EXPECT_EQ(request, "POST /api/v1/motion/plan HTTP/1.1\r\nHost: a\r\naccept-encoding: gzip\r\nContent-Length: " +
+                         std::to_string(body.size()) + "\r\n\r\n" + body);
+}
+
+TEST(OfferGzipOnly, BrotliAloneBecomesIdentityAndOtherRequestsStayAsTheyAre) {
+  std::string br = "GET / HTTP/1.1\r\nAccept-Encoding: br\r\nX: y\r\n\r\n";
+  EXPECT_TRUE(OfferGzipOnly(br, br.size()));
+  EXPECT_EQ(br, "GET / HTTP/1.1\r\nAccept-Encoding: identity\r\nX: y\r\n\r\n");
+  for (std::string same : {std::string("GET / HTTP/1.1\r\nAccept-Encoding: gzip\r\n\r\n"), std::string("GET / HTTP/1.1\r\nHost: a\r\n\r\n"),
+                           // in the body, not the head: left alone
+                           std::string("POST / HTTP/1.1\r\nContent-Length: 22\r\n\r\nAccept-Encoding: br\r\n\r\n")}) {
+    const std::string before = same;
+    EXPECT_FALSE(OfferGzipOnly(same, same.find("\r\n\r\n") + 4));
+    EXPECT_EQ(same, before);
+  }
+}
+
 }  // namespace
 }  // namespace mecanumd::server
