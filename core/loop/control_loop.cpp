@@ -130,6 +130,7 @@ void ControlLoop::Impl::RunCycle(double time_s, double dt_s, std::int64_t latenc
   stats.latency_window = latency.window();
   stats.latency_total = latency.total();
   stats.latency_histogram = latency.histogram();
+  stats.latency_sum_us = latency.sum_us();
   stats.compute_us_last = compute_us_last;  // of the previous cycle: this one is not over yet
   stats.compute_us_max = compute_us_max;
   stats.events_dropped = events.dropped();

@@ -32,6 +32,7 @@ void LatencyStats::Record(std::int64_t latency_ns, double time_s) {
   const double us = latency_ns > 0 ? static_cast<double>(latency_ns) * 1e-3 : 0.0;
   ++running_[BinOf(latency_ns)];
   ++count_;
+  sum_us_ += us;
   max_us_ = std::max(max_us_, us);
   slice_max_us_now_ = std::max(slice_max_us_now_, us);
   total_.max_us = max_us_;

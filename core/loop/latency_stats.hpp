@@ -37,6 +37,8 @@ class LatencyStats {
   [[nodiscard]] const LatencySummary& total() const { return total_; }
   [[nodiscard]] const std::array<std::uint64_t, kLatencyBuckets>& histogram() const { return coarse_; }
   [[nodiscard]] std::uint64_t count() const { return count_; }
+  /// Sum of every latency recorded since start (us), for the histogram's _sum.
+  [[nodiscard]] double sum_us() const { return sum_us_; }
   /// The fine histogram since start (see BinOf / BinLowerUs).
   [[nodiscard]] const std::array<std::uint64_t, kBins>& bins() const { return running_; }
 
@@ -60,6 +62,7 @@ class LatencyStats {
   double slice_max_us_now_{0.0};
   double next_slice_s_{kSliceS};
   std::uint64_t count_{0};
+  double sum_us_{0.0};
   double max_us_{0.0};
   std::array<std::uint64_t, kLatencyBuckets> coarse_{};
   LatencySummary window_;

@@ -50,6 +50,7 @@ struct LoopStats {
   LatencySummary latency_window;   ///< wake-up latency over the last second
   LatencySummary latency_total;    ///< since start
   std::array<std::uint64_t, kLatencyBuckets> latency_histogram{};  ///< since start
+  double latency_sum_us{0.0};      ///< sum of every wake-up latency since start
   double compute_us_last{0.0};     ///< compute time of the last cycle
   double compute_us_max{0.0};      ///< since start
   std::uint64_t events_dropped{0}; ///< loop events lost because the event ring was full

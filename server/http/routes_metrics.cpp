@@ -8,13 +8,20 @@
 #include <fmt/format.h>
 
 #include <array>
+#include <cmath>
 #include <iterator>
+#include <tuple>
 
 namespace mecanumd::server {
 
 namespace {
 
-constexpr double kSecondsPerUs = 1e-6;
+constexpr double kUsPerSecond = 1e6;
+
+// Microseconds to seconds by division, not by multiplying with 1e-6 (which is
+// not exact in binary): 5 us is then 5e-06, the shortest form a reader (and
+// promtool) expects for a bucket bound, not 4.9999999999999996e-06.
+double Seconds(double us) { return us / kUsPerSecond; }
 
 // Label values: escape backslash, quote and newline (exposition format rules).
 std::string Label(std::string_view value) {
@@ -34,8 +41,10 @@ class Exposition {
     fmt::format_to(std::back_inserter(text_), "# HELP {} {}\n# TYPE {} {}\n", name, help, name, type);
   }
   void Sample(std::string_view name, std::string_view labels, double value) {
-    if (labels.empty()) fmt::format_to(std::back_inserter(text_), "{} {}\n", name, value);
-    else fmt::format_to(std::back_inserter(text_), "{}{{{}}} {}\n", name, labels, value);
+    // The exposition format spells non-finite values NaN, +Inf and -Inf (fmt: nan, inf).
+    const std::string text = std::isnan(value) ? "NaN" : std::isinf(value) ? (value > 0 ? "+Inf" : "-Inf") : fmt::format("{}", value);
+    if (labels.empty()) fmt::format_to(std::back_inserter(text_), "{} {}\n", name, text);
+    else fmt::format_to(std::back_inserter(text_), "{}{{{}}} {}\n", name, labels, text);
   }
   void Sample(std::string_view name, std::string_view labels, std::uint64_t value) {
     if (labels.empty()) fmt::format_to(std::back_inserter(text_), "{} {}\n", name, value);
@@ -52,34 +61,40 @@ void LoopMetrics(Exposition& out, const Telemetry& t) {
   out.Sample("mecanumd_loop_cycles_total", "", t.loop.cycles);
   out.Family("mecanumd_loop_overruns_total", "counter", "Control loop deadlines missed since start.");
   out.Sample("mecanumd_loop_overruns_total", "", t.loop.overruns);
-  out.Family("mecanumd_loop_rate_hz", "gauge", "Configured control loop rate.");
-  out.Sample("mecanumd_loop_rate_hz", "", t.loop.rate_hz);
+  out.Family("mecanumd_loop_rate_hertz", "gauge", "Configured control loop rate.");
+  out.Sample("mecanumd_loop_rate_hertz", "", t.loop.rate_hz);
   out.Family("mecanumd_loop_realtime", "gauge", "1 if the loop thread runs SCHED_FIFO.");
   out.Sample("mecanumd_loop_realtime", "", t.loop.realtime ? 1.0 : 0.0);
 
-  out.Family("mecanumd_loop_wakeup_latency_seconds", "gauge",
-             "Loop wake-up latency (actual minus scheduled wake-up); window=1s is the last second, window=total since start.");
+  // The loop's percentiles are gauges of their own: a "quantile" label belongs
+  // to a summary, which would need a _sum and _count per window.
   const std::array<std::pair<const char*, const LatencySummary*>, 2> windows{{{"1s", &t.loop.latency_window}, {"total", &t.loop.latency_total}}};
-  for (const auto& [window, l] : windows) {
-    out.Sample("mecanumd_loop_wakeup_latency_seconds", fmt::format("window=\"{}\",quantile=\"0.5\"", window), l->p50_us * kSecondsPerUs);
-    out.Sample("mecanumd_loop_wakeup_latency_seconds", fmt::format("window=\"{}\",quantile=\"0.99\"", window), l->p99_us * kSecondsPerUs);
-    out.Sample("mecanumd_loop_wakeup_latency_seconds", fmt::format("window=\"{}\",quantile=\"1\"", window), l->max_us * kSecondsPerUs);
+  const std::array<std::tuple<const char*, const char*, double LatencySummary::*>, 3> stats{{
+      {"mecanumd_loop_wakeup_latency_p50_seconds", "median", &LatencySummary::p50_us},
+      {"mecanumd_loop_wakeup_latency_p99_seconds", "99th percentile", &LatencySummary::p99_us},
+      {"mecanumd_loop_wakeup_latency_max_seconds", "maximum", &LatencySummary::max_us},
+  }};
+  for (const auto& [name, what, member] : stats) {
+    out.Family(name, "gauge",
+               fmt::format("Loop wake-up latency (actual minus scheduled wake-up), {}; window=1s is the last second, window=total since start.",
+                           what));
+    for (const auto& [window, l] : windows) out.Sample(name, fmt::format("window=\"{}\"", window), Seconds(l->*member));
   }
 
   // Cumulative buckets from the per-bucket counts; the last bucket is +Inf.
-  // No _sum: the loop keeps counts per bucket, not the sum of latencies.
-  out.Family("mecanumd_loop_wakeup_latency_histogram_seconds", "histogram", "Loop wake-up latency since start (no _sum is kept).");
+  out.Family("mecanumd_loop_wakeup_latency_seconds", "histogram", "Loop wake-up latency since start.");
   std::uint64_t cumulative = 0;
   for (std::size_t b = 0; b < kLatencyBuckets; ++b) {
     cumulative += t.loop.latency_histogram[b];
-    const std::string le = b + 1 == kLatencyBuckets ? "+Inf" : fmt::format("{}", kLatencyBucketUpperUs[b] * kSecondsPerUs);
-    out.Sample("mecanumd_loop_wakeup_latency_histogram_seconds_bucket", fmt::format("le=\"{}\"", le), cumulative);
+    const std::string le = b + 1 == kLatencyBuckets ? "+Inf" : fmt::format("{}", Seconds(kLatencyBucketUpperUs[b]));
+    out.Sample("mecanumd_loop_wakeup_latency_seconds_bucket", fmt::format("le=\"{}\"", le), cumulative);
   }
-  out.Sample("mecanumd_loop_wakeup_latency_histogram_seconds_count", "", cumulative);
+  out.Sample("mecanumd_loop_wakeup_latency_seconds_sum", "", Seconds(t.loop.latency_sum_us));
+  out.Sample("mecanumd_loop_wakeup_latency_seconds_count", "", cumulative);
 
   out.Family("mecanumd_loop_compute_seconds", "gauge", "Compute time of one cycle (stat=last or max since start).");
-  out.Sample("mecanumd_loop_compute_seconds", "stat=\"last\"", t.loop.compute_us_last * kSecondsPerUs);
-  out.Sample("mecanumd_loop_compute_seconds", "stat=\"max\"", t.loop.compute_us_max * kSecondsPerUs);
+  out.Sample("mecanumd_loop_compute_seconds", "stat=\"last\"", Seconds(t.loop.compute_us_last));
+  out.Sample("mecanumd_loop_compute_seconds", "stat=\"max\"", Seconds(t.loop.compute_us_max));
 }
 
 void RobotMetrics(Exposition& out, const Telemetry& t, const ChassisKinematics& kinematics) {
@@ -96,11 +111,11 @@ void RobotMetrics(Exposition& out, const Telemetry& t, const ChassisKinematics& 
   out.Family("mecanumd_rejected_commands_total", "counter", "Motion commands the loop refused (e-stop or fault).");
   out.Sample("mecanumd_rejected_commands_total", "", t.rejected_commands);
 
-  out.Family("mecanumd_wheel_speed_rad_s", "gauge", "Signed wheel speed: kind=command (sent to the drive) or measured.");
+  out.Family("mecanumd_wheel_speed_radians_per_second", "gauge", "Signed wheel speed: kind=command (sent to the drive) or measured.");
   for (std::size_t i = 0; i < t.wheel_count && i < kinematics.wheel_count(); ++i) {
     const std::string wheel = Label(kinematics.wheels()[i].name);
-    out.Sample("mecanumd_wheel_speed_rad_s", fmt::format("wheel=\"{}\",kind=\"command\"", wheel), t.wheels[i].command_rad_s);
-    out.Sample("mecanumd_wheel_speed_rad_s", fmt::format("wheel=\"{}\",kind=\"measured\"", wheel), t.wheels[i].measured_rad_s);
+    out.Sample("mecanumd_wheel_speed_radians_per_second", fmt::format("wheel=\"{}\",kind=\"command\"", wheel), t.wheels[i].command_rad_s);
+    out.Sample("mecanumd_wheel_speed_radians_per_second", fmt::format("wheel=\"{}\",kind=\"measured\"", wheel), t.wheels[i].measured_rad_s);
   }
 }
 

@@ -51,6 +51,10 @@ TEST(LatencyStats, CoarseHistogramUsesTheTelemetryBuckets) {
   EXPECT_EQ(h[1], 1U);
   EXPECT_EQ(h[9], 1U);
   EXPECT_EQ(h[kLatencyBuckets - 1], 1U);
+  // The sum behind /metrics' histogram _sum: every latency, negative ones as 0.
+  stats.Record(-3'000, 0.004);
+  EXPECT_DOUBLE_EQ(stats.sum_us(), 4.0 + 5.0 + 250.0 + 50'000.0);
+  EXPECT_EQ(stats.count(), 5U);
 }
 
 TEST(LatencyStats, EmptyStatsAreZero) {
