@@ -10,7 +10,7 @@ using nlohmann::json;
 
 namespace {
 
-// RFC 7386 would read null as "remove the field", which for a limit silently
+// RFC 7396 would read null as "remove the field", which for a limit silently
 // means "back to the default". The live fields need a value, so null is refused.
 void RefuseNullLimits(const json& patch) {
   const auto refuse = [](const std::string& path) {

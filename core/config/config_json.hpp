@@ -43,7 +43,7 @@ class ConfigError : public std::runtime_error {
 /// "http://HOST[:PORT]" or "https://HOST[:PORT]", as a browser sends it.
 [[nodiscard]] std::string AllowedOriginRule(const std::string& origin);
 
-/// Applies a partial object (RFC 7386 merge patch on the JSON form; arrays of
+/// Applies a partial object (RFC 7396 merge patch on the JSON form; arrays of
 /// wheels patched element-wise by index) and validates the result. Throws
 /// ConfigError (source "patch") for invalid values. `changed_start_only`
 /// receives the JSON path of the first field that only applies at start

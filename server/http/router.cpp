@@ -17,12 +17,22 @@ namespace {
 
 thread_local std::string_view t_current_route;
 
-bool IsJsonContentType(const std::string& content_type) {
-  // "application/json", optionally with parameters ("; charset=utf-8"), any case.
+// The media type of a Content-Type header: parameters ("; charset=utf-8") and
+// spaces dropped, lower case.
+std::string MediaType(const std::string& content_type) {
   std::string media = content_type.substr(0, content_type.find(';'));
   media.erase(std::remove_if(media.begin(), media.end(), [](unsigned char c) { return std::isspace(c); }), media.end());
   std::transform(media.begin(), media.end(), media.begin(), [](unsigned char c) { return std::tolower(c); });
-  return media == "application/json";
+  return media;
+}
+
+// application/json everywhere; a PATCH is an RFC 7396 merge patch, so it also
+// takes that RFC's own media type.
+constexpr std::string_view kMergePatchJson = "application/merge-patch+json";
+
+bool IsAcceptedContentType(const std::string& content_type, bool is_patch) {
+  const std::string media = MediaType(content_type);
+  return media == "application/json" || (is_patch && media == kMergePatchJson);
 }
 
 }  // namespace
@@ -121,7 +131,8 @@ std::vector<std::pair<std::string, std::string>> Router::Routes() const {
 httplib::Server::Handler Router::Wrap(const std::string& method, const std::string& pattern, BodyRule body, Access access,
                                       RouteHandler handler) {
   const bool is_read = method == "GET";
-  return [this, &pattern, body, access, is_read, handler = std::move(handler)](const httplib::Request& req, httplib::Response& res) {
+  const bool is_patch = method == "PATCH";
+  return [this, &pattern, body, access, is_read, is_patch, handler = std::move(handler)](const httplib::Request& req, httplib::Response& res) {
     t_current_route = pattern;
     if (options_.edge != nullptr) {
       // Host first (DNS rebinding), then Origin on anything that changes state
@@ -147,10 +158,11 @@ httplib::Server::Handler Router::Wrap(const std::string& method, const std::stri
         return;
       }
     }
-    if (body != BodyRule::kNone && !req.body.empty() && !IsJsonContentType(req.get_header_value("Content-Type"))) {
+    if (body != BodyRule::kNone && !req.body.empty() && !IsAcceptedContentType(req.get_header_value("Content-Type"), is_patch)) {
       // fmt, not "\"" + std::string: GCC 12's -O3 -Wrestrict misfires on the latter.
       const std::string got = req.has_header("Content-Type") ? fmt::format("\"{}\"", req.get_header_value("Content-Type")) : "none";
-      ReplyError(res, MakeError(415, "unsupported_media_type", "The body must be sent with Content-Type: application/json (got " + got + ")."));
+      const std::string want = is_patch ? fmt::format("application/json or {}", kMergePatchJson) : "application/json";
+      ReplyError(res, MakeError(415, "unsupported_media_type", "The body must be sent with Content-Type: " + want + " (got " + got + ")."));
       return;
     }
     try {

@@ -25,7 +25,7 @@ namespace mecanumd::server {
 enum class BodyRule {
   kNone,      ///< GET, DELETE: any body is ignored
   kOptional,  ///< may be empty (no Content-Type needed) or a JSON object
-  kRequired,  ///< must be a JSON object with Content-Type: application/json
+  kRequired,  ///< must be a JSON object with Content-Type: application/json (a PATCH also application/merge-patch+json)
 };
 
 /// Who may call a route when a token is configured.
