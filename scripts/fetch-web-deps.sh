@@ -2,8 +2,9 @@
 # Fetches the pinned JS packages with `npm ci`:
 #   web/node_modules        uPlot, served with the dashboard (runtime)
 #   tests/web/node_modules  playwright-core, for the browser tests only
-# Usage: scripts/fetch-web-deps.sh [web|tests|all]   (default all; a container
-# image needs only "web"). Skips a folder whose node_modules was installed from
+#   tests/contract/node_modules  ajv and @redocly/cli, for the contract checks only
+# Usage: scripts/fetch-web-deps.sh [web|tests|all]   (default all; "tests" is both
+# test folders; a container image needs only "web"). Skips a folder whose node_modules was installed from
 # the same lock file (stamp: node_modules/.mecanumd-lock.sha256).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -26,7 +27,7 @@ fetch() {
 
 case "$which" in
   web) fetch web ;;
-  tests) fetch tests/web ;;
-  all) fetch web; fetch tests/web ;;
+  tests) fetch tests/web; fetch tests/contract ;;
+  all) fetch web; fetch tests/web; fetch tests/contract ;;
   *) echo "usage: $0 [web|tests|all]" >&2; exit 2 ;;
 esac

@@ -5,7 +5,9 @@
 #   scripts/install-deps.sh deploy     everything, plus podman, debootstrap and systemd-analyze for
 #                                      the deploy tests (tests/deploy) and scripts/podman-build.sh
 # Then (except in build mode) the dashboard's pinned JS packages
-# (scripts/fetch-web-deps.sh: uPlot for web/, playwright-core for tests/web/).
+# (scripts/fetch-web-deps.sh: uPlot for web/, playwright-core for tests/web/,
+# ajv and @redocly/cli for tests/contract/). prometheus is there for promtool,
+# which lints /metrics (Debian ships promtool only inside it; only promtool is used).
 # Idempotent: packages already present are not touched, apt-get runs only when
 # something is missing, and npm ci only when a lock file changed. Needs root
 # (or sudo) only when it has to install.
@@ -22,6 +24,7 @@ TEST_PACKAGES=(
   curl rt-tests wrk procps
   clang libclang-rt-dev llvm
   chromium fonts-dejavu-core
+  prometheus
 )
 # runc: bookworm's crun refuses cgroup v1/v2 hybrid hosts; debootstrap makes the
 # debian:bookworm-slim base image where no registry is reachable; systemd has

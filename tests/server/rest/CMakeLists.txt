@@ -20,8 +20,11 @@ target_link_libraries(rest_api_test PRIVATE mecanumd_server_test_support mecanum
 target_include_directories(rest_api_test PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(rest_api_test PRIVATE MECANUMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}" MECANUMD_BINARY="$<TARGET_FILE:mecanumd>")
 add_dependencies(rest_api_test mecanumd)
+# Each exchange goes to the contract log; tests/contract validates it afterwards.
 gtest_discover_tests(rest_api_test
   PROPERTIES LABELS rest TIMEOUT 60
+             ENVIRONMENT MECANUMD_CONTRACT_LOG=${MECANUMD_CONTRACT_LOG}
+             FIXTURES_REQUIRED rest_exchanges
   DISCOVERY_TIMEOUT 30
 )
 

@@ -162,6 +162,25 @@ TEST_F(Endpoints, ConfigPatchChangesLiveLimitsAndKinematicsFollow) {
   EXPECT_EQ(SendJson(client_, "PATCH", "/api/v1/config", {{"limits", {{"watchdog_s", 0.5}}}, {"wheels", wheels}}).status, 200);
 }
 
+TEST_F(Endpoints, ConfigPatchTakesTheMergePatchMediaType) {
+  // RFC 7396's own media type, with or without parameters; the patch applies.
+  const auto r = Send(client_, "PATCH", "/api/v1/config", R"({"limits":{"watchdog_s":0.45}})", "application/merge-patch+json");
+  ASSERT_EQ(r.status, 200) << r.raw;
+  EXPECT_EQ(r.body["limits"]["watchdog_s"], 0.45);
+  const auto back = Send(client_, "PATCH", "/api/v1/config", R"({"limits":{"watchdog_s":0.5}})", "Application/Merge-Patch+JSON; charset=utf-8");
+  ASSERT_EQ(back.status, 200) << back.raw;
+  EXPECT_EQ(Get(client_, "/api/v1/config").body["limits"]["watchdog_s"], 0.5);
+  // Other media types are still refused, and nothing changed.
+  const auto text = Send(client_, "PATCH", "/api/v1/config", R"({"limits":{"watchdog_s":0.3}})", "text/plain");
+  EXPECT_EQ(text.status, 415) << text.raw;
+  EXPECT_EQ(text.body["error"]["code"], "unsupported_media_type");
+  EXPECT_NE(text.body["error"]["message"].get<std::string>().find("application/merge-patch+json"), std::string::npos);
+  // A merge patch is a PATCH thing: a command body in that type is 415.
+  const auto twist = Send(client_, "POST", "/api/v1/cmd/twist", R"({"vx":0.1})", "application/merge-patch+json");
+  EXPECT_EQ(twist.status, 415) << twist.raw;
+  EXPECT_EQ(Get(client_, "/api/v1/config").body["limits"]["watchdog_s"], 0.5);
+}
+
 TEST_F(Endpoints, SafetyCommandsAreAccepted) {
   for (const char* path : {"/api/v1/cmd/stop", "/api/v1/faults/clear", "/api/v1/odometry/reset"}) {
     const auto r = Send(client_, "POST", path, "", "");
@@ -194,10 +213,11 @@ TEST_F(Endpoints, MetricsArePrometheusTextWithEveryFamily) {
   EXPECT_EQ(res->get_header_value("Content-Type"), "text/plain; version=0.0.4; charset=utf-8");
   const std::string& m = res->body;
   for (const char* needle :
-       {"# TYPE mecanumd_loop_wakeup_latency_seconds gauge", "mecanumd_loop_wakeup_latency_seconds{window=\"1s\",quantile=\"0.99\"}",
-        "# TYPE mecanumd_loop_wakeup_latency_histogram_seconds histogram", "mecanumd_loop_wakeup_latency_histogram_seconds_bucket{le=\"+Inf\"}",
+       {"# TYPE mecanumd_loop_wakeup_latency_p99_seconds gauge", "mecanumd_loop_wakeup_latency_p99_seconds{window=\"1s\"}",
+        "# TYPE mecanumd_loop_wakeup_latency_seconds histogram", "mecanumd_loop_wakeup_latency_seconds_bucket{le=\"+Inf\"}",
+        "mecanumd_loop_wakeup_latency_seconds_bucket{le=\"5e-06\"}", "mecanumd_loop_wakeup_latency_seconds_sum ",
         "mecanumd_loop_overruns_total", "mecanumd_loop_cycles_total", "mecanumd_mode{mode=\"idle\"}", "mecanumd_mode{mode=\"estop\"}",
-        "mecanumd_wheel_speed_rad_s{wheel=\"rear_left\",kind=\"measured\"}", "mecanumd_saturation_scale",
+        "mecanumd_wheel_speed_radians_per_second{wheel=\"rear_left\",kind=\"measured\"}", "mecanumd_saturation_scale",
         "mecanumd_http_requests_total{route=\"/api/v1/state\",method=\"GET\",status=\"200\"}",
         "mecanumd_http_requests_total{route=\"unmatched\",method=\"GET\",status=\"404\"}", "mecanumd_websocket_clients"}) {
     EXPECT_NE(m.find(needle), std::string::npos) << needle;
@@ -207,7 +227,7 @@ TEST_F(Endpoints, MetricsArePrometheusTextWithEveryFamily) {
   // Histogram buckets are cumulative.
   std::uint64_t previous = 0;
   std::size_t pos = 0;
-  const std::string bucket = "mecanumd_loop_wakeup_latency_histogram_seconds_bucket{";
+  const std::string bucket = "mecanumd_loop_wakeup_latency_seconds_bucket{";
   int buckets = 0;
   while ((pos = m.find(bucket, pos)) != std::string::npos) {
     const auto line_end = m.find('\n', pos);

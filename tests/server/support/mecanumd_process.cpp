@@ -9,9 +9,14 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
+#include <optional>
 #include <regex>
 #include <sstream>
 #include <stdexcept>
@@ -69,6 +74,121 @@ int WaitExit(int pid, std::chrono::milliseconds timeout) {
   kill(pid, SIGKILL);
   waitpid(pid, &status, 0);
   return -1;
+}
+
+// ---- The exchange log of the contract check (tests/contract/validate_responses.mjs) ----
+// With MECANUMD_CONTRACT_LOG set, every request a test client sends and the
+// reply it gets are appended to that file as one JSON line, so the Node
+// validator can check each reply against server/openapi.json.
+
+std::string Base64(std::string_view bytes) {
+  static constexpr char kAlphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  std::size_t i = 0;
+  for (; i + 2 < bytes.size(); i += 3) {
+    const unsigned v = (static_cast<unsigned char>(bytes[i]) << 16) | (static_cast<unsigned char>(bytes[i + 1]) << 8) | static_cast<unsigned char>(bytes[i + 2]);
+    out += {kAlphabet[(v >> 18) & 63], kAlphabet[(v >> 12) & 63], kAlphabet[(v >> 6) & 63], kAlphabet[v & 63]};
+  }
+  if (i + 1 == bytes.size()) {
+    const unsigned v = static_cast<unsigned char>(bytes[i]) << 16;
+    out += {kAlphabet[(v >> 18) & 63], kAlphabet[(v >> 12) & 63], '=', '='};
+  } else if (i + 2 == bytes.size()) {
+    const unsigned v = (static_cast<unsigned char>(bytes[i]) << 16) | (static_cast<unsigned char>(bytes[i + 1]) << 8);
+    out += {kAlphabet[(v >> 18) & 63], kAlphabet[(v >> 12) & 63], kAlphabet[(v >> 6) & 63], '='};
+  }
+  return out;
+}
+
+// A body as JSON text if it is valid UTF-8, else base64 (bodies with invalid UTF-8 are part of the catalogue).
+void PutBody(json& entry, const std::string& key, const std::string& body) {
+  try {
+    (void)json(body).dump();  // throws on invalid UTF-8
+    entry[key] = body;
+  } catch (const json::exception&) {
+    entry[key + "_base64"] = Base64(body);
+  }
+}
+
+struct Exchange {
+  std::string method;
+  std::string path;  // with the query string
+  std::string request_content_type;  // "" when none was sent
+  std::string request_body;
+  int status{0};
+  httplib::Headers response_headers;
+  std::string response_body;
+  std::string via;  // "client" or "raw"
+};
+
+void LogExchange(const Exchange& x) {
+  static const char* const log_path = std::getenv("MECANUMD_CONTRACT_LOG");
+  if (log_path == nullptr || *log_path == '\0') return;
+  json entry;
+  if (const auto* test = ::testing::UnitTest::GetInstance()->current_test_info()) {
+    entry["test"] = std::string(test->test_suite_name()) + "." + test->name();
+  }
+  entry["via"] = x.via;
+  entry["method"] = x.method;
+  entry["path"] = x.path;
+  entry["request_content_type"] = x.request_content_type.empty() ? json(nullptr) : json(x.request_content_type);
+  PutBody(entry, "request_body", x.request_body);
+  entry["status"] = x.status;
+  json headers = json::object();
+  for (const auto& [k, v] : x.response_headers) {
+    std::string key = k;
+    std::transform(key.begin(), key.end(), key.begin(), [](unsigned char c) { return std::tolower(c); });
+    headers[key] = v;
+  }
+  entry["response_headers"] = headers;
+  PutBody(entry, "response_body", x.response_body);
+  // One write with O_APPEND per line: tests running in parallel do not interleave.
+  const std::string line = entry.dump(-1, ' ', false, json::error_handler_t::replace) + "\n";
+  const int fd = open(log_path, O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+  if (fd < 0) return;
+  (void)!write(fd, line.data(), line.size());
+  close(fd);
+}
+
+// The first HTTP response in `reply`, if it arrived whole.
+std::optional<Exchange> ParseRawExchange(const std::string& request, const std::string& reply) {
+  static const std::regex kRequestLine(R"(^([A-Z]+) (/[^ \r\n]*) HTTP/1\.[01]\r\n)");
+  static const std::regex kStatusLine(R"(^HTTP/1\.[01] (\d{3})[^\r\n]*\r\n)");
+  std::smatch req_m;
+  std::smatch res_m;
+  if (!std::regex_search(request, req_m, kRequestLine) || !std::regex_search(reply, res_m, kStatusLine)) return std::nullopt;
+  const auto req_head_end = request.find("\r\n\r\n");
+  const auto res_head_end = reply.find("\r\n\r\n");
+  if (req_head_end == std::string::npos || res_head_end == std::string::npos) return std::nullopt;
+  Exchange x;
+  x.via = "raw";
+  x.method = req_m[1];
+  x.path = req_m[2];
+  x.status = std::stoi(res_m[1]);
+  const auto headers_of = [](const std::string& text, std::size_t from, std::size_t to) {
+    httplib::Headers out;
+    std::istringstream lines(text.substr(from, to - from));
+    std::string line;
+    while (std::getline(lines, line)) {
+      if (!line.empty() && line.back() == '\r') line.pop_back();
+      const auto colon = line.find(':');
+      if (colon == std::string::npos) continue;
+      std::string key = line.substr(0, colon);
+      std::transform(key.begin(), key.end(), key.begin(), [](unsigned char c) { return std::tolower(c); });
+      const auto value = line.find_first_not_of(' ', colon + 1);
+      out.emplace(key, value == std::string::npos ? std::string() : line.substr(value));
+    }
+    return out;
+  };
+  const httplib::Headers req_headers = headers_of(request, request.find("\r\n") + 2, req_head_end);
+  if (auto it = req_headers.find("content-type"); it != req_headers.end()) x.request_content_type = it->second;
+  x.request_body = request.substr(req_head_end + 4);
+  x.response_headers = headers_of(reply, reply.find("\r\n") + 2, res_head_end);
+  const auto length = x.response_headers.find("content-length");
+  if (length == x.response_headers.end()) return std::nullopt;
+  const std::size_t body_bytes = std::stoul(length->second);
+  if (reply.size() < res_head_end + 4 + body_bytes) return std::nullopt;
+  x.response_body = reply.substr(res_head_end + 4, body_bytes);
+  return x;
 }
 
 }  // namespace
@@ -176,6 +296,18 @@ httplib::Client MecanumdProcess::Client() const {
   client.set_connection_timeout(2s);
   client.set_read_timeout(5s);
   client.set_write_timeout(5s);
+  client.set_logger([](const httplib::Request& req, const httplib::Response& res) {
+    Exchange x;
+    x.via = "client";
+    x.method = req.method;
+    x.path = req.path;
+    x.request_content_type = req.get_header_value("Content-Type");
+    x.request_body = req.body;
+    x.status = res.status;
+    x.response_headers = res.headers;
+    x.response_body = res.body;
+    LogExchange(x);
+  });
   return client;
 }
 
@@ -250,6 +382,7 @@ std::string RawExchange(int port, const std::string& bytes, std::chrono::millise
     }
   }
   close(fd);
+  if (auto exchange = ParseRawExchange(bytes, reply)) LogExchange(*exchange);
   return reply;
 }
 

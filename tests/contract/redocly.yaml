@@ -1,0 +1,3 @@
+# Redocly CLI's recommended rules with every warning an error (tests/contract/CMakeLists.txt).
+extends:
+  - recommended-strict
