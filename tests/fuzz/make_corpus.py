@@ -1,7 +1,10 @@
 #!/usr/bin/env python3
 """Regenerates the fuzz seed corpora in tests/fuzz/corpus/<target>/ from the
 real examples: the curl commands of docs/api.md, the presets in config/, and
-the WebSocket messages of docs/websocket.md. Crash inputs kept as regression
+the WebSocket messages of docs/websocket.md, and for fuzz_can_frames the
+byte-level frames of tests/core/drive/can/can_protocol_test.cpp (the worked
+examples of the shared CAN notes) alone and in the conversations a drive has
+with the host: configure, enable, run, fault, reset, disable. Crash inputs kept as regression
 seeds (files named crash-*) are left alone. Standard library only.
 
   tests/fuzz/make_corpus.py            # rewrite the generated seeds
@@ -10,6 +13,7 @@ import hashlib
 import json
 import pathlib
 import re
+import struct
 import sys
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -94,7 +98,94 @@ def seed_name(data):
     return "seed-" + hashlib.sha1(data).hexdigest()[:12]
 
 
+# ---- fuzz_can_frames: a header byte (protocol), then 16-byte records ----
+CAN_ODRIVE06, CAN_ODRIVE05, CAN_CIA402, CAN_ODRIVE06_RTR = 0, 1, 2, 3
+OP_FRAME, OP_TICK, OP_LIFECYCLE, OP_TIMEOUTS, OP_FORCE = 0, 4, 5, 6, 7
+ENABLE, RESET, DISABLE = 0, 1, 2
+
+
+def can_record(op, dt_ms=0, can_id=0, data=b"", length=None):
+    data = bytes(data)
+    length = len(data) if length is None else length
+    return bytes([op, dt_ms]) + can_id.to_bytes(4, "little") + bytes([length]) + data.ljust(8, b"\0") + b"\0"
+
+
+def tick(rad_s=0.0, dt_ms=10):
+    return can_record(OP_TICK, dt_ms, 0, struct.pack("<f", rad_s))
+
+
+def lifecycle(step):
+    return can_record(OP_LIFECYCLE, 0, 0, bytes([step]))
+
+
+def example_frames():
+    """(can_id, bytes) of every Raw(0x..., {...}) frame in the byte-level tests."""
+    text = (ROOT / "tests" / "core" / "drive" / "can" / "can_protocol_test.cpp").read_text()
+    for can_id, body in re.findall(r"Raw\((0x[0-9A-Fa-f]+), \{([^}]*)\}\)", text):
+        yield int(can_id, 16), bytes(int(b, 0) for b in body.split(","))
+
+
+def odrive_conversation(fw06=True):
+    """Node 3: configure, enable, follow 10 rad/s, a watchdog error, reset, disable."""
+    hb_idle = bytes([0, 0, 0, 0, 0x01, 0, 0, 0])
+    hb_closed = bytes([0, 0, 0, 0, 0x08, 0, 0x01 if fw06 else 0, 0])
+    hb_watchdog = bytes([0, 0, 0, 0x01, 0x01, 0, 0, 0]) if fw06 else bytes([0, 0x08, 0, 0, 0x01, 0, 0, 0])
+    estimates = bytes([0x00, 0x00, 0xA0, 0x3F, 0x00, 0x00, 0x20, 0x40])  # 1.25 turns, 2.5 turns/s
+    r = [tick(), can_record(OP_FRAME, 0, 0x061, hb_idle), tick(), lifecycle(ENABLE), tick(),
+         can_record(OP_FRAME, 10, 0x061, hb_closed)]
+    for i in range(12):
+        r.append(can_record(OP_FRAME, 0, 0x069, estimates))
+        if i % 5 == 4:
+            r.append(can_record(OP_FRAME, 0, 0x061, hb_closed))
+        r.append(tick(10.0))
+    r += [can_record(OP_FRAME, 0, 0x061, hb_watchdog), tick(), lifecycle(RESET), tick(),
+          can_record(OP_FRAME, 10, 0x061, hb_closed), can_record(OP_FRAME, 0, 0x069, estimates), tick(-10.0),
+          can_record(OP_TIMEOUTS, 5), lifecycle(DISABLE)]
+    return b"".join(r)
+
+
+def cia402_conversation():
+    """Node 5: every configuration SDO acknowledged, enable through the states, run, EMCY, reset, disable."""
+    steps = re.findall(r"AddSdo\((0x[0-9A-Fa-f]+), (0x[0-9A-Fa-f]+),",
+                       (ROOT / "core" / "drive" / "can" / "cia402_node.cpp").read_text())
+    hb = lambda state, dt=0: can_record(OP_FRAME, dt, 0x705, bytes([state]))
+    tpdo1 = lambda sw, vel=0, dt=0: can_record(OP_FRAME, dt, 0x185, sw.to_bytes(2, "little") + vel.to_bytes(4, "little", signed=True))
+    r = [tick(), hb(0x7F)]
+    for index, sub in steps:
+        index, sub = int(index, 16), int(sub, 16)
+        r += [tick(), can_record(OP_FRAME, 1, 0x585, bytes([0x60, index & 0xFF, index >> 8, sub, 0, 0, 0, 0]))]
+    r += [tick(), hb(0x05, 5), tick(), lifecycle(ENABLE), hb(0x05, 1)]
+    for sw in (0x0250, 0x0221, 0x0233):
+        r += [tpdo1(sw, dt=1), tick()]
+    r.append(tpdo1(0x0237, 987, 1))
+    for i in range(10):
+        r += [tpdo1(0x0237, 987), can_record(OP_FRAME, 0, 0x285, (1000 * i).to_bytes(4, "little", signed=True)), tick(5.0)]
+        if i % 5 == 4:
+            r.append(hb(0x05))
+    r += [can_record(OP_FRAME, 0, 0x085, bytes([0x30, 0x81, 0x11, 0, 0, 0, 0, 0])), tick(), lifecycle(RESET),
+          tpdo1(0x0218, dt=1), tick(), tick(), hb(0x05)]
+    for sw in (0x0250, 0x0221, 0x0233, 0x0237):
+        r += [tpdo1(sw, dt=1), tick()]
+    r += [tpdo1(0x0237, -1000), tick(-5.0), lifecycle(DISABLE)]
+    return b"".join(r)
+
+
+def write_can_corpus():
+    for old in (CORPUS / "fuzz_can_frames").glob("seed-*"):
+        old.unlink()
+    seeds = []
+    for can_id, data in example_frames():
+        for header in (CAN_ODRIVE06, CAN_ODRIVE05, CAN_CIA402):
+            seeds.append(bytes([header]) + can_record(OP_FRAME, 0, can_id, data))
+    seeds += [bytes([CAN_ODRIVE06]) + odrive_conversation(), bytes([CAN_ODRIVE05]) + odrive_conversation(fw06=False),
+              bytes([CAN_ODRIVE06_RTR | 0x10]) + odrive_conversation(), bytes([CAN_CIA402]) + cia402_conversation(),
+              bytes([CAN_CIA402 | 0x30]) + cia402_conversation()]
+    for data in seeds:
+        write("fuzz_can_frames", seed_name(data), data)
+
+
 def main():
+    write_can_corpus()
     for target in ("fuzz_rest_bodies", "fuzz_config", "fuzz_ws_messages"):
         for old in (CORPUS / target).glob("seed-*"):
             old.unlink()
