@@ -9,6 +9,9 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(MECANUMD_WERROR "Treat warnings as errors" OFF)
 option(MECANUMD_BUILD_TESTS "Build the tests" ON)
 option(MECANUMD_BUILD_BENCH "Build the benchmarks" ON)
+# The browser, container and deploy suites exercise no C++ of their own: the
+# sanitizer presets leave them out.
+option(MECANUMD_BUILD_SYSTEM_TESTS "Build the browser, container and deploy test suites" ON)
 option(MECANUMD_BUILD_FUZZ "Build the libFuzzer targets (clang; the fuzz preset)" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic)

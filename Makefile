@@ -1,7 +1,9 @@
 # The two commands of the README, and a few for developers.
 #   make run    build and start the controller on the simulated drive
-#   make test   build and run every test (dev build, the TSan run of the loop tests, then
-#               each fuzz target for 30 s; FUZZ_SECONDS=3600 make test-fuzz for the long run)
+#   make test   build and run every test: the dev build's suites, the unit and integration
+#               suites under ASan+UBSan (test-asan), the concurrency tests under TSan
+#               (test-tsan: loop, WebSocket server, command service), then each fuzz target
+#               for 30 s (FUZZ_SECONDS=3600 make test-fuzz for the long run)
 CONFIG ?= config/paper_mecanum.json
 JOBS ?= $(shell nproc)
 
@@ -21,16 +23,19 @@ release: deps
 run: build
 	./build/dev/server/mecanumd --config $(CONFIG)
 
-test: test-dev test-tsan test-fuzz
+test: test-dev test-asan test-tsan test-fuzz
 
 test-dev: build
 	ctest --preset dev -j $(JOBS)
 
+# The concurrency tests (ctest label "tsan") under ThreadSanitizer; builds only them.
 test-tsan: deps
 	cmake --preset tsan >/dev/null
-	cmake --build --preset tsan -j $(JOBS) --target loop_tests
+	cmake --build --preset tsan -j $(JOBS) --target tsan_tests
 	ctest --preset tsan
 
+# The unit and integration suites (the real binary too) under ASan+UBSan; the
+# asan preset leaves out the benchmarks and the browser, container and deploy suites.
 test-asan: deps
 	cmake --preset asan >/dev/null
 	cmake --build --preset asan -j $(JOBS)

@@ -1,6 +1,19 @@
 include(GoogleTest)
+
+# The concurrency tests ThreadSanitizer runs (the tsan preset: ctest label
+# "tsan"; `cmake --build --target tsan_tests` builds just them): the loop,
+# the WebSocket server and its outbox, the command service.
+add_custom_target(tsan_tests)
+function(mecanumd_tsan_tests)
+  add_dependencies(tsan_tests ${ARGN})
+endfunction()
+
 # Each area of the tree has its own tests folder mirroring it.
-foreach(dir core/kinematics core/config core/loop core/drive server/support server/edge server/http server/rest server/ws cli web deploy)
+set(MECANUMD_TEST_DIRS core/kinematics core/config core/loop core/drive server/support server/edge server/http server/rest server/ws cli)
+if(MECANUMD_BUILD_SYSTEM_TESTS)
+  list(APPEND MECANUMD_TEST_DIRS web deploy)
+endif()
+foreach(dir ${MECANUMD_TEST_DIRS})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

@@ -1,17 +1,18 @@
-# Tests of core/loop and core/drive. Every test carries the label "loop"
-# (the TSan preset runs exactly that label).
+# Tests of core/loop and core/drive. Every test carries the labels "loop"
+# and "tsan" (the TSan preset runs the label "tsan").
 
 function(mecanumd_loop_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE mecanumd_loop GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE MECANUMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
-  gtest_discover_tests(${name} PROPERTIES LABELS loop DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(${name} PROPERTIES LABELS "loop;tsan" DISCOVERY_TIMEOUT 60)
   add_dependencies(loop_tests ${name})
 endfunction()
 
 # `cmake --build --target loop_tests` builds just these (the TSan run of make test).
 add_custom_target(loop_tests)
+mecanumd_tsan_tests(loop_tests)
 
 mecanumd_loop_test(loop_structures_test lock_free_test.cpp)
 mecanumd_loop_test(loop_pieces_test accel_limit_test.cpp latency_stats_test.cpp)
