@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cctype>
 #include <stdexcept>
 
 namespace mecanumd::server {
@@ -146,9 +147,18 @@ httplib::Server::HandlerResponse HttpServer::Impl::OnError(const httplib::Reques
     case 414:
       error = MakeError(414, "uri_too_long", "The request URI is too long.");
       break;
-    case 400:
-      error = MakeError(400, "bad_request", "The request is malformed (request line, method or headers).");
+    case 400: {
+      // cpp-httplib parses a multipart/form-data body itself, before any route,
+      // and answers a malformed one 400; no route takes multipart at all.
+      std::string type = req.get_header_value("Content-Type").substr(0, 10);
+      std::transform(type.begin(), type.end(), type.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+      if (type == "multipart/") {
+        error = MakeError(415, "unsupported_media_type", "The body must be sent with Content-Type: application/json (got multipart).");
+      } else {
+        error = MakeError(400, "bad_request", "The request is malformed (request line, method or headers).");
+      }
       break;
+    }
     case 500:
       error = MakeError(500, "internal_error", "The server failed to handle the request; see its log.");
       break;

@@ -81,9 +81,9 @@ void Router::Patch(const std::string& pattern, BodyRule body, RouteHandler handl
   server_.Patch(pattern, Wrap("PATCH", entries_.back().pattern, body, Access::kDefault, std::move(handler)));
 }
 
-void Router::Delete(const std::string& pattern, RouteHandler handler) {
+void Router::Delete(const std::string& pattern, BodyRule body, RouteHandler handler) {
   Add("DELETE", pattern, false);
-  server_.Delete(pattern, Wrap("DELETE", entries_.back().pattern, BodyRule::kNone, Access::kDefault, std::move(handler)));
+  server_.Delete(pattern, Wrap("DELETE", entries_.back().pattern, body, Access::kDefault, std::move(handler)));
 }
 
 void Router::Fallback(const std::string& pattern, RouteHandler handler) {

@@ -23,7 +23,7 @@ namespace mecanumd::server {
 
 /// What a route accepts as a body.
 enum class BodyRule {
-  kNone,      ///< GET, DELETE: any body is ignored
+  kNone,      ///< GET: any body is ignored
   kOptional,  ///< may be empty (no Content-Type needed) or a JSON object
   kRequired,  ///< must be a JSON object with Content-Type: application/json
 };
@@ -56,7 +56,7 @@ class Router {
   void Get(const std::string& pattern, RouteHandler handler, Access access = Access::kDefault);
   void Post(const std::string& pattern, BodyRule body, RouteHandler handler);
   void Patch(const std::string& pattern, BodyRule body, RouteHandler handler);
-  void Delete(const std::string& pattern, RouteHandler handler);
+  void Delete(const std::string& pattern, BodyRule body, RouteHandler handler);
   /// A GET catch-all registered last (the static files); it never makes a
   /// path "known", so POST /anything is 404, not 405.
   void Fallback(const std::string& pattern, RouteHandler handler);

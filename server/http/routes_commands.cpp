@@ -22,7 +22,12 @@ void RegisterCommandRoutes(Router& router, const RouteContext& ctx) {
     RequireNoFields(req.body);
     Reply(res, ctx.commands.EStop(kRestSource));
   });
-  router.Delete("/api/v1/estop", [&ctx](const HttpRequest&, httplib::Response& res) { Reply(res, ctx.commands.EStopClear(kRestSource)); });
+  // A body is optional, as on POST, and refused if it holds anything: a clear
+  // never takes options, and a field sent here must not be dropped unread.
+  router.Delete("/api/v1/estop", BodyRule::kOptional, [&ctx](const HttpRequest& req, httplib::Response& res) {
+    RequireNoFields(req.body);
+    Reply(res, ctx.commands.EStopClear(kRestSource));
+  });
   router.Post("/api/v1/faults/clear", BodyRule::kOptional, [&ctx](const HttpRequest& req, httplib::Response& res) {
     RequireNoFields(req.body);
     const Result<FaultClearReply> r = ctx.commands.FaultsClear(kRestSource);

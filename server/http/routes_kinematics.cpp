@@ -11,6 +11,9 @@
 #include <Eigen/LU>
 
 #include <charconv>
+#include <string_view>
+#include <utility>
+#include <vector>
 #include <cmath>
 #include <numbers>
 
@@ -117,9 +120,59 @@ double ParseQueryNumber(const std::string& key, const std::string& text, double 
   return value;
 }
 
+int HexDigit(char c) {
+  if (c >= '0' && c <= '9') return c - '0';
+  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+  return -1;
+}
+
+// One name or value of the query, percent-decoded ('+' is a space, as in forms).
+std::string DecodeQueryPart(std::string_view part) {
+  std::string out;
+  for (std::size_t i = 0; i < part.size(); ++i) {
+    if (part[i] == '+') {
+      out += ' ';
+    } else if (part[i] != '%') {
+      out += part[i];
+    } else if (i + 2 < part.size() && HexDigit(part[i + 1]) >= 0 && HexDigit(part[i + 2]) >= 0) {
+      out += static_cast<char>(HexDigit(part[i + 1]) * 16 + HexDigit(part[i + 2]));
+      i += 2;
+    } else {
+      throw RequestError(MakeError(400, "invalid_query", "The query string has a '%' not followed by two hex digits."));
+    }
+  }
+  return out;
+}
+
+// The query of the raw request target, strictly: cpp-httplib's own parse
+// keeps the last of repeated names and the last '='-separated piece of a
+// value ("wz=1;vx=2" reads as wz=2), so what was sent could be lost silently.
+std::vector<std::pair<std::string, std::string>> StrictQuery(const httplib::Request& req) {
+  std::vector<std::pair<std::string, std::string>> out;
+  const std::string_view target(req.target);
+  const std::size_t q = target.find('?');
+  if (q == std::string_view::npos) return out;
+  std::string_view rest = target.substr(q + 1);
+  while (!rest.empty()) {
+    const std::size_t amp = rest.find('&');
+    const std::string_view item = rest.substr(0, amp);
+    rest = amp == std::string_view::npos ? std::string_view() : rest.substr(amp + 1);
+    if (item.empty()) continue;  // "a=1&&b=2"
+    const std::size_t eq = item.find('=');
+    std::string key = DecodeQueryPart(item.substr(0, eq));
+    std::string value = eq == std::string_view::npos ? std::string() : DecodeQueryPart(item.substr(eq + 1));
+    for (const auto& [k, v] : out) {
+      if (k == key) throw RequestError(MakeError(400, "duplicate_field", "Query parameter \"" + key + "\" is given more than once.", key));
+    }
+    out.emplace_back(std::move(key), std::move(value));
+  }
+  return out;
+}
+
 json Region(const ChassisKinematics& kinematics, const httplib::Request& req) {
   double wz = 0.0;
-  for (const auto& [key, value] : req.params) {
+  for (const auto& [key, value] : StrictQuery(req)) {
     if (key != "wz") throw RequestError(MakeError(400, "unknown_field", "Query parameter \"" + key + "\" is not part of this request.", key));
     wz = ParseQueryNumber(key, value, kMaxYawRateRequest_rad_s);
   }
