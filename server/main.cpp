@@ -19,7 +19,9 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -144,7 +146,17 @@ int Serve(const RobotConfig& config, const sigset_t& signals) {
   }
   if (!loop.Shutdown()) spdlog::warn("the drive did not confirm the stop in time");
   events.Stop();
-  spdlog::info("stopped");
+  // The wheels as the loop left them: what an operator (and the fault tests)
+  // read to know the robot was brought to zero before the process ended.
+  const Telemetry last = loop.ReadTelemetry();
+  double commanded = 0.0;
+  double measured = 0.0;
+  for (std::size_t i = 0; i < last.wheel_count; ++i) {
+    commanded = std::max(commanded, std::abs(last.wheels[i].command_rad_s));
+    measured = std::max(measured, std::abs(last.wheels[i].measured_rad_s));
+  }
+  spdlog::info("stopped: wheels commanded {:.6g} rad/s and measured {:.6g} rad/s at most, at loop time {:.3f} s", commanded,
+               measured, last.time_s);
   return exit_code;
 }
 

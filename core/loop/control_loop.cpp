@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cerrno>
+#include <cmath>
 #include <cstdint>
 #include <stdexcept>
 #include <thread>
@@ -23,6 +24,8 @@ constexpr std::int64_t kNsPerS = 1'000'000'000;
 // The loop thread ends the shutdown ramp after this long even if the
 // wheels are not yet at zero (Drive::Stop then zeroes them).
 constexpr double kShutdownRampLimitS = 2.0;
+// Measured speed below this fraction of a wheel's limit counts as at rest.
+constexpr double kAtRestFraction = 0.01;
 
 std::int64_t MonotonicNs() {
   timespec ts{};
@@ -54,6 +57,16 @@ struct ControlLoop::Impl {
   }
 
   void RunCycle(double time_s, double dt_s, std::int64_t latency_ns);
+  /// The shutdown ramp is over: every wheel commanded zero and measured at
+  /// rest (within kAtRestFraction of its limit) in the last cycle, so the
+  /// process never ends while a drive still follows a decaying speed.
+  [[nodiscard]] bool StoppedForShutdown() const {
+    if (!controller.still()) return false;
+    for (std::size_t i = 0; i < scratch.wheel_count; ++i) {
+      if (std::abs(scratch.wheels[i].measured_rad_s) > kAtRestFraction * scratch.wheels[i].limit_rad_s) return false;
+    }
+    return true;
+  }
   void ThreadMain();
 
   ChassisKinematics kinematics;
@@ -163,7 +176,7 @@ void ControlLoop::Impl::ThreadMain() {
     RunCycle(time_s, dt_s, wake_ns - deadline_ns);
 
     if (controller.shutting_down() &&
-        (controller.still() || time_s - shutdown_started_s >= kShutdownRampLimitS)) {
+        (StoppedForShutdown() || time_s - shutdown_started_s >= kShutdownRampLimitS)) {
       break;
     }
 
@@ -287,7 +300,7 @@ bool ControlLoop::Shutdown(std::chrono::milliseconds timeout) {
     for (int i = 0; i < max_cycles; ++i) {
       impl_->step_time_s += dt_s;
       impl_->RunCycle(impl_->step_time_s, dt_s, 0);
-      if (impl_->controller.still()) break;
+      if (impl_->StoppedForShutdown()) break;
     }
   }
   impl_->state.store(LoopState::kStopped);

@@ -115,7 +115,9 @@ class ControlLoop {
   /// real-time settings; returns what was obtained.
   RealtimeReport RunThread();
 
-  /// Ramps the wheels to zero (estop deceleration), stops the thread, then
+  /// Ramps the wheels to zero (estop deceleration) and keeps commanding zero
+  /// until they are measured at rest (within 1% of their limit; the ramp
+  /// and the wait take at most 2 s), stops the thread, then
   /// tells the drive to stop and waits for its confirmation or `timeout`.
   /// Returns true if the drive confirmed.
   /// In stepping mode the same ramp runs inline at the nominal period.
