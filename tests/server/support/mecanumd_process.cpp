@@ -9,6 +9,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <gtest/gtest.h>
+
 #include <filesystem>
 #include <fstream>
 #include <mutex>
@@ -69,6 +71,15 @@ int WaitExit(int pid, std::chrono::milliseconds timeout) {
   kill(pid, SIGKILL);
   waitpid(pid, &status, 0);
   return -1;
+}
+
+// A sanitizer's report in the server's output (the asan and tsan presets build
+// mecanumd instrumented) fails the test that ran it, whatever else it asserted.
+void CheckNoSanitizerReport(const std::string& output) {
+  for (const char* marker : {"ERROR: AddressSanitizer", "ERROR: LeakSanitizer", "WARNING: ThreadSanitizer", "runtime error: "}) {
+    const auto at = output.find(marker);
+    if (at != std::string::npos) ADD_FAILURE() << "mecanumd reported:\n" << output.substr(at > 200 ? at - 200 : 0, 6000);
+  }
 }
 
 }  // namespace
@@ -168,6 +179,7 @@ int MecanumdProcess::Signal(int signal_number, std::chrono::milliseconds timeout
   kill(pid_, signal_number);
   const int code = WaitExit(pid_, timeout);
   pid_ = -1;
+  CheckNoSanitizerReport(Output());
   return code;
 }
 
@@ -188,6 +200,7 @@ RunResult RunToExit(const std::vector<std::string>& args, const std::map<std::st
   RunResult r;
   r.exit_code = WaitExit(pid, timeout);
   r.output = ReadFile(log);
+  CheckNoSanitizerReport(r.output);
   return r;
 }
 
@@ -251,6 +264,14 @@ std::string RawExchange(int port, const std::string& bytes, std::chrono::millise
   }
   close(fd);
   return reply;
+}
+
+json ObservableState(httplib::Client& client) {
+  json s = Get(client, "/api/v1/state").body;
+  return {{"mode", s["mode"]},       {"reason", s["reason"]}, {"estop", s["estop"]},         {"command", s["command"]},
+          {"pose", s["pose"]},       {"twist", s["twist"]},   {"saturation", s["saturation"]},
+          {"rejected", s.value("rejected_commands", json(nullptr))},
+          {"config", Get(client, "/api/v1/config").body}};
 }
 
 json WaitForState(httplib::Client& client, const std::function<bool(const json&)>& predicate, std::chrono::milliseconds timeout) {

@@ -95,6 +95,11 @@ JsonReply SendJson(httplib::Client& client, const std::string& method, const std
 /// `wait`, and closes. For input no HTTP client would send.
 std::string RawExchange(int port, const std::string& bytes, std::chrono::milliseconds wait);
 
+/// What a refused request must not change: GET /api/v1/state without its
+/// clocks and counters (mode, reason, e-stop, command, pose, twist,
+/// saturation, rejected commands) and the whole GET /api/v1/config.
+nlohmann::json ObservableState(httplib::Client& client);
+
 /// Polls GET /api/v1/state until `predicate` holds or `timeout` passes; returns the last state.
 nlohmann::json WaitForState(httplib::Client& client, const std::function<bool(const nlohmann::json&)>& predicate,
                             std::chrono::milliseconds timeout);
