@@ -9,7 +9,7 @@ function(mecanumd_tsan_tests)
 endfunction()
 
 # Each area of the tree has its own tests folder mirroring it.
-set(MECANUMD_TEST_DIRS core/kinematics core/config core/loop core/drive server/support server/edge server/http server/rest server/ws cli)
+set(MECANUMD_TEST_DIRS core/kinematics core/config core/motion core/loop core/drive server/support server/edge server/http server/rest server/ws server/motion cli)
 if(MECANUMD_BUILD_SYSTEM_TESTS)
   list(APPEND MECANUMD_TEST_DIRS web deploy)
 endif()

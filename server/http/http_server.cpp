@@ -115,6 +115,7 @@ void HttpServer::Impl::Setup() {
 
   RegisterStateRoutes(router, ctx);
   RegisterCommandRoutes(router, ctx);
+  RegisterMotionRoutes(router, ctx);
   RegisterConfigRoutes(router, ctx);
   RegisterKinematicsRoutes(router, ctx);
   RegisterMetricsRoutes(router, ctx);
