@@ -5,6 +5,7 @@
 add_library(mecanumd_edge STATIC
   telemetry_json.cpp
   request_json.cpp
+  percent_decode.cpp
   command_service.cpp
   motion_service.cpp
   config_store.cpp

@@ -5,6 +5,7 @@
 #include "core/kinematics/feasible_region.hpp"
 #include "core/kinematics/saturation.hpp"
 #include "server/http/routes.hpp"
+#include "server/percent_decode.hpp"
 #include "server/request_json.hpp"
 #include "server/telemetry_json.hpp"
 
@@ -120,29 +121,11 @@ double ParseQueryNumber(const std::string& key, const std::string& text, double 
   return value;
 }
 
-int HexDigit(char c) {
-  if (c >= '0' && c <= '9') return c - '0';
-  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
-  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
-  return -1;
-}
-
-// One name or value of the query, percent-decoded ('+' is a space, as in forms).
+// One name or value of the query, percent-decoded.
 std::string DecodeQueryPart(std::string_view part) {
-  std::string out;
-  for (std::size_t i = 0; i < part.size(); ++i) {
-    if (part[i] == '+') {
-      out += ' ';
-    } else if (part[i] != '%') {
-      out += part[i];
-    } else if (i + 2 < part.size() && HexDigit(part[i + 1]) >= 0 && HexDigit(part[i + 2]) >= 0) {
-      out += static_cast<char>(HexDigit(part[i + 1]) * 16 + HexDigit(part[i + 2]));
-      i += 2;
-    } else {
-      throw RequestError(MakeError(400, "invalid_query", "The query string has a '%' not followed by two hex digits."));
-    }
-  }
-  return out;
+  auto decoded = PercentDecode(part);
+  if (!decoded) throw RequestError(MakeError(400, "invalid_query", "The query string has a '%' not followed by two hex digits."));
+  return std::move(*decoded);
 }
 
 // The query of the raw request target, strictly: cpp-httplib's own parse

@@ -1,40 +1,12 @@
 #include "server/ws/ws_upgrade.hpp"
 
 #include "server/edge/auth.hpp"
+#include "server/percent_decode.hpp"
 #include "server/request_json.hpp"
 
 #include <cctype>
 
 namespace mecanumd::server::ws {
-
-namespace {
-
-int HexValue(char c) {
-  if (c >= '0' && c <= '9') return c - '0';
-  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
-  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
-  return -1;
-}
-
-std::string PercentDecode(std::string_view s) {
-  std::string out;
-  out.reserve(s.size());
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    if (s[i] == '%' && i + 2 < s.size()) {
-      const int hi = HexValue(s[i + 1]);
-      const int lo = HexValue(s[i + 2]);
-      if (hi >= 0 && lo >= 0) {
-        out.push_back(static_cast<char>(hi * 16 + lo));
-        i += 2;
-        continue;
-      }
-    }
-    out.push_back(s[i] == '+' ? ' ' : s[i]);
-  }
-  return out;
-}
-
-}  // namespace
 
 UpgradeTarget ParseTarget(std::string_view target) {
   UpgradeTarget out;
@@ -47,7 +19,9 @@ UpgradeTarget ParseTarget(std::string_view target) {
     const std::string_view pair = query.substr(0, amp);
     const std::size_t eq = pair.find('=');
     if (pair.substr(0, eq) == "token") {
-      out.token = eq == std::string_view::npos ? std::string() : PercentDecode(pair.substr(eq + 1));
+      // A bad escape keeps the value as sent (it then matches no token, or the token as written).
+      const std::string_view value = eq == std::string_view::npos ? std::string_view() : pair.substr(eq + 1);
+      out.token = PercentDecode(value).value_or(std::string(value));
     }
     if (amp == std::string_view::npos) break;
     query.remove_prefix(amp + 1);
