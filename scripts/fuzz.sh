@@ -23,7 +23,7 @@ cd "$(dirname "$0")/.."
 SECONDS_PER_TARGET=${FUZZ_SECONDS:-30}
 TIMEOUT_S=${FUZZ_TIMEOUT:-10}
 RSS_MB=${FUZZ_RSS_MB:-2048}
-ALL_TARGETS=(fuzz_rest_bodies fuzz_config fuzz_ws_messages fuzz_can_frames)
+ALL_TARGETS=(fuzz_rest_bodies fuzz_config fuzz_ws_messages fuzz_can_frames fuzz_motion_requests)
 if [ $# -gt 0 ]; then TARGETS=("$@"); else TARGETS=("${ALL_TARGETS[@]}"); fi
 
 BUILD=build/fuzz

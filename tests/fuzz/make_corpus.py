@@ -233,6 +233,36 @@ def main():
         write("fuzz_ws_messages", seed_name(data), data)
     write_dict("fuzz_ws_messages", messages, extra=['"\\x00"'])
 
+    # fuzz_motion_requests: '0' plan preview, '1' goto, '2' path (bodies of the
+    # docs' curl examples and of the WebSocket goto/path messages).
+    motion_calls = {"/api/v1/motion/plan": b"0", "/api/v1/cmd/goto": b"1", "/api/v1/cmd/path": b"2"}
+    for old in (CORPUS / "fuzz_motion_requests").glob("seed-*"):
+        old.unlink()
+    motion = []
+    for doc in ("api.md", "motion.md"):
+        path = ROOT / "docs" / doc
+        if not path.exists():
+            continue
+        for command in curl_commands(path.read_text()):
+            request = rest_request(command)
+            if request and request[1] in motion_calls and request[2]:
+                motion.append(motion_calls[request[1]] + request[2].encode())
+    for m in re.findall(r"^> (\{.*\})\s*$", ws_doc, re.M):
+        msg = json.loads(m)
+        if msg.get("type") in ("goto", "path", "plan"):
+            kind = msg.pop("type")
+            msg.pop("id", None)
+            motion.append({"plan": b"0", "goto": b"1", "path": b"2"}[kind] + json.dumps(msg, separators=(",", ":")).encode())
+    bodies = [m[1:] for m in motion]
+    for b in bodies:  # each body as preview and as its real call, and a preview then the real call
+        motion.append(b"0" + b)
+        motion.append((b"2" if b"waypoints" in b else b"1") + b)
+    if bodies:
+        motion.append(b"0" + bodies[0] + b"\0" + b"1" + bodies[0])
+    for data in motion:
+        write("fuzz_motion_requests", seed_name(data), data)
+    write_dict("fuzz_motion_requests", bodies, extra=['"\\x00"'])
+
     for target in sorted(p.name for p in CORPUS.iterdir()):
         print(f"{target}: {len(list((CORPUS / target).iterdir()))} files", file=sys.stderr)
 
