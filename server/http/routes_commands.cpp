@@ -22,10 +22,11 @@ void RegisterCommandRoutes(Router& router, const RouteContext& ctx) {
     RequireNoFields(req.body);
     Reply(res, ctx.commands.EStop(kRestSource));
   });
-  // A body is optional, as on POST, and refused if it holds anything: a clear
-  // never takes options, and a field sent here must not be dropped unread.
-  router.Delete("/api/v1/estop", BodyRule::kOptional, [&ctx](const HttpRequest& req, httplib::Response& res) {
-    RequireNoFields(req.body);
+  // No body, or an empty JSON object: a clear never takes options, and a
+  // field sent here must not be dropped unread (400, whatever its media type:
+  // the operation documents no request body).
+  router.Delete("/api/v1/estop", BodyRule::kNone, [&ctx](const HttpRequest& req, httplib::Response& res) {
+    if (!req.raw.body.empty()) RequireNoFields(ParseBody(req.raw.body));
     Reply(res, ctx.commands.EStopClear(kRestSource));
   });
   router.Post("/api/v1/faults/clear", BodyRule::kOptional, [&ctx](const HttpRequest& req, httplib::Response& res) {

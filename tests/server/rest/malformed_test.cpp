@@ -127,7 +127,7 @@ std::vector<Section> Sections() {
       {"StopUnknownEmptyKey", "POST", "/api/v1/cmd/stop", R"({"":1})", kJson, 400, "unknown_field", ""},
       {"FaultsClearUnknownField", "POST", "/api/v1/faults/clear", R"({"all":true})", kJson, 400, "unknown_field", "all"},
       {"EStopClearUnknownField", "DELETE", "/api/v1/estop", R"({"force":true})", kJson, 400, "unknown_field", "force"},
-      {"EStopClearTextBody", "DELETE", "/api/v1/estop", "clear", "text/plain", 415, "unsupported_media_type", std::nullopt},
+      {"EStopClearTextBody", "DELETE", "/api/v1/estop", "clear", "text/plain", 400, "invalid_json", std::nullopt},
       {"MaxTwistUnknownField", "POST", "/api/v1/limits/max-twist", R"({"vx":1,"foo":1})", kJson, 400, "unknown_field", "foo"},
       }},
       {"media", {
