@@ -1,8 +1,9 @@
 include(GoogleTest)
 
-# The concurrency tests ThreadSanitizer runs (the tsan preset: ctest label
-# "tsan"; `cmake --build --target tsan_tests` builds just them): the loop,
-# the WebSocket server and its outbox, the command service.
+# The concurrency tests ThreadSanitizer runs (the tsan preset: ctest labels
+# "loop" and "tsan"; `cmake --build --target tsan_tests` builds just them):
+# the loop, the WebSocket server and its outbox, the command service. One
+# label each: gtest_discover_tests cannot pass a list of labels.
 add_custom_target(tsan_tests)
 function(mecanumd_tsan_tests)
   add_dependencies(tsan_tests ${ARGN})

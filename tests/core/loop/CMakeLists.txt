@@ -1,12 +1,12 @@
-# Tests of core/loop and core/drive. Every test carries the labels "loop"
-# and "tsan" (the TSan preset runs the label "tsan").
+# Tests of core/loop and core/drive. Every test carries the label "loop"
+# (the TSan preset runs the labels "loop" and "tsan").
 
 function(mecanumd_loop_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE mecanumd_loop GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE MECANUMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
-  gtest_discover_tests(${name} PROPERTIES LABELS "loop;tsan" DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(${name} PROPERTIES LABELS loop DISCOVERY_TIMEOUT 60)
   add_dependencies(loop_tests ${name})
 endfunction()
 

@@ -482,7 +482,13 @@ TEST_F(ControlLoopTest, ShutdownRampsToZeroAtEStopDecelerationAndStopsTheDrive) 
   const Telemetry t = loop_->ReadTelemetry();
   EXPECT_EQ(t.reason, Reason::kShutdown);
   EXPECT_EQ(MaxAbsCommand(t), 0.0);
-  EXPECT_NEAR(t.time_s, 0.5 + 0.025, 1e-9);  // 10 rad/s at 400 rad/s^2
+  // 10 rad/s at 400 rad/s^2 takes 25 ms; then zero is held until the
+  // simulated wheels, which lag their command, are measured at rest.
+  EXPECT_GE(t.time_s, 0.5 + 0.025 - 1e-9);
+  EXPECT_LT(t.time_s, 0.5 + 2.0);
+  for (std::size_t i = 0; i < t.wheel_count; ++i) {
+    EXPECT_LE(std::abs(t.wheels[i].measured_rad_s), 0.01 * t.wheels[i].limit_rad_s) << "wheel " << i;
+  }
   EXPECT_FALSE(loop_->running());
   EXPECT_FALSE(drive_->active());
   EXPECT_THROW(loop_->Step(kDt), std::logic_error);

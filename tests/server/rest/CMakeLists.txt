@@ -3,7 +3,7 @@
 add_executable(command_service_concurrency_test command_service_concurrency_test.cpp)
 target_link_libraries(command_service_concurrency_test PRIVATE mecanumd_edge GTest::gtest_main Threads::Threads)
 target_compile_definitions(command_service_concurrency_test PRIVATE MECANUMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-gtest_discover_tests(command_service_concurrency_test PROPERTIES LABELS "rest;tsan" TIMEOUT 120)
+gtest_discover_tests(command_service_concurrency_test PROPERTIES LABELS tsan TIMEOUT 120)
 mecanumd_tsan_tests(command_service_concurrency_test)
 
 # Black-box REST suite: starts the real mecanumd binary on free ports and

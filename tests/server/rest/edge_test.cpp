@@ -32,17 +32,7 @@ double MsSince(Clock::time_point start) { return std::chrono::duration<double, s
 // A raw TCP connection, for what no HTTP client sends.
 class RawConn {
  public:
-  explicit RawConn(int port) {
-    fd_ = socket(AF_INET, SOCK_STREAM, 0);
-    sockaddr_in addr{};
-    addr.sin_family = AF_INET;
-    addr.sin_port = htons(static_cast<std::uint16_t>(port));
-    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    if (fd_ >= 0 && connect(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)) != 0) {
-      close(fd_);
-      fd_ = -1;
-    }
-  }
+  explicit RawConn(int port) : fd_(ConnectLoopback(port)) {}
   ~RawConn() {
     if (fd_ >= 0) close(fd_);
   }

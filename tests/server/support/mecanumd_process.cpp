@@ -371,15 +371,25 @@ JsonReply SendJson(httplib::Client& client, const std::string& method, const std
   return Send(client, method, path, body.is_null() ? std::string() : body.dump(), body.is_null() ? "" : "application/json", headers);
 }
 
-std::string RawExchange(int port, const std::string& bytes, std::chrono::milliseconds wait) {
+int ConnectLoopback(int port) {
   const int fd = socket(AF_INET, SOCK_STREAM, 0);
-  if (fd < 0) return {};
+  if (fd < 0) return -1;
   sockaddr_in addr{};
   addr.sin_family = AF_INET;
   addr.sin_port = htons(static_cast<std::uint16_t>(port));
   addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  if (connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)) != 0) {
+    close(fd);
+    return -1;
+  }
+  return fd;
+}
+
+std::string RawExchange(int port, const std::string& bytes, std::chrono::milliseconds wait) {
+  const int fd = ConnectLoopback(port);
+  if (fd < 0) return {};
   std::string reply;
-  if (connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)) == 0) {
+  {
     (void)send(fd, bytes.data(), bytes.size(), MSG_NOSIGNAL);
     const auto deadline = std::chrono::steady_clock::now() + wait;
     char buf[4096];

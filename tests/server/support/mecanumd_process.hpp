@@ -91,6 +91,9 @@ JsonReply Send(httplib::Client& client, const std::string& method, const std::st
 JsonReply SendJson(httplib::Client& client, const std::string& method, const std::string& path, const nlohmann::json& body,
                    const httplib::Headers& headers = {});
 
+/// A TCP connection to 127.0.0.1:`port` (the caller closes it), or -1.
+int ConnectLoopback(int port);
+
 /// Opens a TCP connection, writes `bytes`, reads whatever comes back within
 /// `wait`, and closes. For input no HTTP client would send.
 std::string RawExchange(int port, const std::string& bytes, std::chrono::milliseconds wait);

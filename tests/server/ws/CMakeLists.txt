@@ -11,12 +11,12 @@ target_link_libraries(mecanumd_ws_test_support PUBLIC nlohmann_json::nlohmann_js
 
 add_executable(ws_outbox_test ws_outbox_test.cpp)
 target_link_libraries(ws_outbox_test PRIVATE mecanumd_ws GTest::gtest_main)
-gtest_discover_tests(ws_outbox_test PROPERTIES LABELS "ws;tsan")
+gtest_discover_tests(ws_outbox_test PROPERTIES LABELS tsan)
 
 add_executable(ws_server_test ws_server_test.cpp)
 target_compile_definitions(ws_server_test PRIVATE MECANUMD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(ws_server_test PRIVATE mecanumd_ws mecanumd_ws_test_support GTest::gtest_main)
-gtest_discover_tests(ws_server_test PROPERTIES LABELS "ws;tsan" TIMEOUT 60)
+gtest_discover_tests(ws_server_test PROPERTIES LABELS tsan TIMEOUT 60)
 mecanumd_tsan_tests(ws_outbox_test ws_server_test)
 
 # End to end against the real binary (built by server/CMakeLists.txt).
@@ -31,7 +31,7 @@ if(TARGET mecanumd)
   add_executable(process_faults_test process_faults_test.cpp)
   target_link_libraries(process_faults_test PRIVATE mecanumd_ws_test_support mecanumd_server_test_support GTest::gtest_main Threads::Threads)
   add_dependencies(process_faults_test mecanumd)
-  gtest_discover_tests(process_faults_test PROPERTIES LABELS "ws;rest" TIMEOUT 120)
+  gtest_discover_tests(process_faults_test PROPERTIES LABELS ws TIMEOUT 120)
 
   # The bad-input catalogue of the WebSocket side (raw frames; no Beast).
   add_executable(ws_malformed_test ws_malformed_test.cpp)

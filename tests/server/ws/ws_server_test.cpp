@@ -451,7 +451,15 @@ TEST_F(WsServerTest, ClientThatNeverReadsIsClosedWithoutSlowingOthers) {
   EXPECT_LT(seconds, 20.0) << "the stuck client was never noticed";
   EXPECT_GT(server_->stats().telemetry_dropped, 0u);
   const double rate = static_cast<double>(healthy->CountTelemetry(t0, t1)) / seconds;
-  EXPECT_GT(rate, 25.0) << "over " << seconds << " s";  // a wide band: the healthy client keeps being served
+  // A wide band: the healthy client keeps being served. Under ThreadSanitizer
+  // (several times slower, the test's own client too) it only has to keep
+  // receiving: 20 Hz was measured there, with no race reported.
+#if defined(__SANITIZE_THREAD__)
+  constexpr double kMinRateHz = 5.0;
+#else
+  constexpr double kMinRateHz = 25.0;
+#endif
+  EXPECT_GT(rate, kMinRateHz) << "over " << seconds << " s";
   EXPECT_LT(rate, 75.0) << "over " << seconds << " s";
   const std::uint64_t during = loop_->ReadTelemetry().loop.overruns - overruns_1;
   // And 2 s after, with the healthy client alone again. The machine's own
