@@ -22,7 +22,13 @@ void RegisterCommandRoutes(Router& router, const RouteContext& ctx) {
     RequireNoFields(req.body);
     Reply(res, ctx.commands.EStop(kRestSource));
   });
-  router.Delete("/api/v1/estop", [&ctx](const HttpRequest&, httplib::Response& res) { Reply(res, ctx.commands.EStopClear(kRestSource)); });
+  // No body, or an empty JSON object: a clear never takes options, and a
+  // field sent here must not be dropped unread (400, whatever its media type:
+  // the operation documents no request body).
+  router.Delete("/api/v1/estop", BodyRule::kNone, [&ctx](const HttpRequest& req, httplib::Response& res) {
+    if (!req.raw.body.empty()) RequireNoFields(ParseBody(req.raw.body));
+    Reply(res, ctx.commands.EStopClear(kRestSource));
+  });
   router.Post("/api/v1/faults/clear", BodyRule::kOptional, [&ctx](const HttpRequest& req, httplib::Response& res) {
     RequireNoFields(req.body);
     const Result<FaultClearReply> r = ctx.commands.FaultsClear(kRestSource);

@@ -1,5 +1,5 @@
 # Tests of core/loop and core/drive. Every test carries the label "loop"
-# (the TSan preset runs exactly that label).
+# (the TSan preset runs the labels "loop" and "tsan").
 
 function(mecanumd_loop_test name)
   add_executable(${name} ${ARGN})
@@ -12,6 +12,7 @@ endfunction()
 
 # `cmake --build --target loop_tests` builds just these (the TSan run of make test).
 add_custom_target(loop_tests)
+mecanumd_tsan_tests(loop_tests)
 
 mecanumd_loop_test(loop_structures_test lock_free_test.cpp)
 mecanumd_loop_test(loop_pieces_test accel_limit_test.cpp latency_stats_test.cpp)

@@ -76,6 +76,15 @@ int WaitExit(int pid, std::chrono::milliseconds timeout) {
   return -1;
 }
 
+// A sanitizer's report in the server's output (the asan and tsan presets build
+// mecanumd instrumented) fails the test that ran it, whatever else it asserted.
+void CheckNoSanitizerReport(const std::string& output) {
+  for (const char* marker : {"ERROR: AddressSanitizer", "ERROR: LeakSanitizer", "WARNING: ThreadSanitizer", "runtime error: "}) {
+    const auto at = output.find(marker);
+    if (at != std::string::npos) ADD_FAILURE() << "mecanumd reported:\n" << output.substr(at > 200 ? at - 200 : 0, 6000);
+  }
+}
+
 // ---- The exchange log of the contract check (tests/contract/validate_responses.mjs) ----
 // With MECANUMD_CONTRACT_LOG set, every request a test client sends and the
 // reply it gets are appended to that file as one JSON line, so the Node
@@ -288,6 +297,7 @@ int MecanumdProcess::Signal(int signal_number, std::chrono::milliseconds timeout
   kill(pid_, signal_number);
   const int code = WaitExit(pid_, timeout);
   pid_ = -1;
+  CheckNoSanitizerReport(Output());
   return code;
 }
 
@@ -320,6 +330,7 @@ RunResult RunToExit(const std::vector<std::string>& args, const std::map<std::st
   RunResult r;
   r.exit_code = WaitExit(pid, timeout);
   r.output = ReadFile(log);
+  CheckNoSanitizerReport(r.output);
   return r;
 }
 
@@ -360,15 +371,25 @@ JsonReply SendJson(httplib::Client& client, const std::string& method, const std
   return Send(client, method, path, body.is_null() ? std::string() : body.dump(), body.is_null() ? "" : "application/json", headers);
 }
 
-std::string RawExchange(int port, const std::string& bytes, std::chrono::milliseconds wait) {
+int ConnectLoopback(int port) {
   const int fd = socket(AF_INET, SOCK_STREAM, 0);
-  if (fd < 0) return {};
+  if (fd < 0) return -1;
   sockaddr_in addr{};
   addr.sin_family = AF_INET;
   addr.sin_port = htons(static_cast<std::uint16_t>(port));
   addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  if (connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)) != 0) {
+    close(fd);
+    return -1;
+  }
+  return fd;
+}
+
+std::string RawExchange(int port, const std::string& bytes, std::chrono::milliseconds wait) {
+  const int fd = ConnectLoopback(port);
+  if (fd < 0) return {};
   std::string reply;
-  if (connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)) == 0) {
+  {
     (void)send(fd, bytes.data(), bytes.size(), MSG_NOSIGNAL);
     const auto deadline = std::chrono::steady_clock::now() + wait;
     char buf[4096];
@@ -384,6 +405,14 @@ std::string RawExchange(int port, const std::string& bytes, std::chrono::millise
   close(fd);
   if (auto exchange = ParseRawExchange(bytes, reply)) LogExchange(*exchange);
   return reply;
+}
+
+json ObservableState(httplib::Client& client) {
+  json s = Get(client, "/api/v1/state").body;
+  return {{"mode", s["mode"]},       {"reason", s["reason"]}, {"estop", s["estop"]},         {"command", s["command"]},
+          {"pose", s["pose"]},       {"twist", s["twist"]},   {"saturation", s["saturation"]},
+          {"rejected", s.value("rejected_commands", json(nullptr))},
+          {"config", Get(client, "/api/v1/config").body}};
 }
 
 json WaitForState(httplib::Client& client, const std::function<bool(const json&)>& predicate, std::chrono::milliseconds timeout) {
