@@ -21,3 +21,11 @@ add_subdirectory(drive)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/loop/CMakeLists.txt)
   add_subdirectory(loop)
 endif()
+
+# VDA 5050 messages, the order state machine and the published messages (pure).
+add_library(mecanumd_fleet STATIC
+  fleet/vda_messages.cpp
+  fleet/order_machine.cpp
+  fleet/vda_json.cpp
+)
+target_link_libraries(mecanumd_fleet PUBLIC mecanumd_kinematics mecanumd_config nlohmann_json::nlohmann_json)

@@ -16,12 +16,14 @@ BUILD_PACKAGES=(
   build-essential cmake ninja-build pkg-config
   libeigen3-dev libcpp-httplib-dev nlohmann-json3-dev libspdlog-dev libfmt-dev libboost-dev
   libssl-dev zlib1g-dev libbrotli-dev
+  libmosquitto-dev
 )
 TEST_PACKAGES=(
   git libgtest-dev libgmock-dev libbenchmark-dev
   curl rt-tests wrk procps
   clang libclang-rt-dev llvm
   chromium fonts-dejavu-core
+  mosquitto mosquitto-clients
 )
 # runc: bookworm's crun refuses cgroup v1/v2 hybrid hosts; debootstrap makes the
 # debian:bookworm-slim base image where no registry is reachable; systemd has
