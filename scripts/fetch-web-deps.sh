@@ -2,6 +2,7 @@
 # Fetches the pinned JS packages with `npm ci`:
 #   web/node_modules        uPlot, served with the dashboard (runtime)
 #   tests/web/node_modules  playwright-core, for the browser tests only
+#   tests/fleet/node_modules  mqtt and ajv, for the VDA 5050 tests only
 # Usage: scripts/fetch-web-deps.sh [web|tests|all]   (default all; a container
 # image needs only "web"). Skips a folder whose node_modules was installed from
 # the same lock file (stamp: node_modules/.mecanumd-lock.sha256).
@@ -26,7 +27,7 @@ fetch() {
 
 case "$which" in
   web) fetch web ;;
-  tests) fetch tests/web ;;
-  all) fetch web; fetch tests/web ;;
+  tests) fetch tests/web; fetch tests/fleet ;;
+  all) fetch web; fetch tests/web; fetch tests/fleet ;;
   *) echo "usage: $0 [web|tests|all]" >&2; exit 2 ;;
 esac

@@ -48,9 +48,17 @@ add_library(mecanumd_http STATIC
 )
 target_link_libraries(mecanumd_http PUBLIC mecanumd_edge PkgConfig::HTTPLIB spdlog::spdlog Threads::Threads)
 
+# ---- VDA 5050 over MQTT (libmosquitto): server/fleet ----
+pkg_check_modules(MOSQUITTO REQUIRED IMPORTED_TARGET libmosquitto)
+add_library(mecanumd_fleet_server STATIC
+  fleet/mqtt_client.cpp
+  fleet/fleet_service.cpp
+)
+target_link_libraries(mecanumd_fleet_server PUBLIC mecanumd_edge mecanumd_fleet PkgConfig::MOSQUITTO spdlog::spdlog Threads::Threads)
+
 if(TARGET mecanumd_loop_logging)
   add_executable(mecanumd main.cpp)
-  target_link_libraries(mecanumd PRIVATE mecanumd_http mecanumd_loop_logging)
+  target_link_libraries(mecanumd PRIVATE mecanumd_http mecanumd_loop_logging mecanumd_fleet_server)
   if(TARGET mecanumd_ws)
     target_link_libraries(mecanumd PRIVATE mecanumd_ws)
     target_compile_definitions(mecanumd PRIVATE MECANUMD_HAVE_WS=1)

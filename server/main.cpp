@@ -10,6 +10,7 @@
 #include "server/command_service.hpp"
 #include "server/config_store.hpp"
 #include "server/edge/edge_policy.hpp"
+#include "server/fleet/fleet_service.hpp"
 #include "server/http/http_server.hpp"
 #include "server/options.hpp"
 #if MECANUMD_HAVE_WS
@@ -68,7 +69,7 @@ void RaiseOpenFilesLimit() {
 
 std::string HostForLog(const std::string& address) { return address.find(':') != std::string::npos ? "[" + address + "]" : address; }
 
-int Serve(const RobotConfig& config, const sigset_t& signals) {
+int Serve(const RobotConfig& config, const sigset_t& signals, const std::optional<std::string>& mqtt_password) {
   ControlLoop loop(config, MakeDrive(config));
   loop.Start();
   const RealtimeReport realtime = loop.RunThread();
@@ -86,7 +87,10 @@ int Serve(const RobotConfig& config, const sigset_t& signals) {
   // again once bound (--port 0).
   EdgePolicy edge = EdgePolicy::ForThisMachine(config.server.allowed_hosts, config.server.allowed_origins, config.server.port);
   int exit_code = 0;
+  // VDA 5050 (off by default): drives orders through `commands` like any client.
+  std::unique_ptr<FleetService> fleet;
   try {
+    if (config.fleet.enabled) fleet = std::make_unique<FleetService>(config, loop, commands, store, mqtt_password);
     HttpServerOptions http_options;
     http_options.bind = config.server.bind;
     http_options.port = config.server.port;
@@ -95,6 +99,7 @@ int Serve(const RobotConfig& config, const sigset_t& signals) {
     http_options.protect_reads = config.server.protect_reads;
     http_options.web_root = config.server.web_root;
     http_options.edge = &edge;
+    http_options.fleet_status = [&fleet] { return fleet ? fleet->Status() : nlohmann::json{{"enabled", false}}; };
 #if MECANUMD_HAVE_WS
     WsServerOptions ws_options;
     ws_options.bind = config.server.bind;
@@ -128,10 +133,12 @@ int Serve(const RobotConfig& config, const sigset_t& signals) {
       std::fflush(stdout);
     }
     if (!config.server.token) spdlog::info("no API token set: commands are open to anyone who can reach the port");
+    if (fleet) fleet->Start();
 
     int signal_number = 0;
     sigwait(&signals, &signal_number);
     spdlog::info("received {}, shutting down", strsignal(signal_number));
+    if (fleet) fleet->Stop();  // OFFLINE (retained) while the loop still stands
     http.Stop();
     http_thread.join();
 #if MECANUMD_HAVE_WS
@@ -168,9 +175,12 @@ int main(int argc, char** argv) {
   }
 
   RobotConfig config;
+  std::optional<std::string> mqtt_password;
   try {
     config = LoadConfigFile(options.config_path);
-    config = ApplyOptions(std::move(config), options, ReadEnvironment());
+    const Environment env = ReadEnvironment();
+    config = ApplyOptions(std::move(config), options, env);
+    if (config.fleet.enabled) mqtt_password = FleetPassword(config.fleet, env);
   } catch (const ConfigError& e) {
     std::fprintf(stderr, "mecanumd: %s\n", e.what());
     return 1;
@@ -184,7 +194,7 @@ int main(int argc, char** argv) {
 
   const sigset_t signals = BlockShutdownSignals();
   try {
-    return Serve(config, signals);
+    return Serve(config, signals, mqtt_password);
   } catch (const std::exception& e) {
     // Drive or loop start-up failed before anything was served.
     std::fprintf(stderr, "mecanumd: %s\n", e.what());

@@ -91,6 +91,7 @@ Environment ReadEnvironment() {
   env.token_file = Env(kTokenFileEnvVar);
   env.allowed_hosts = Env(kAllowedHostsEnvVar);
   env.allowed_origins = Env(kAllowedOriginsEnvVar);
+  env.mqtt_password = Env(kMqttPasswordEnvVar);
   return env;
 }
 
@@ -111,13 +112,19 @@ std::string Usage() {
          "                    open the WebSocket; repeatable\n"
          "  --allow-remote-without-token\n"
          "                    permit a non-loopback --bind without an API token\n"
+         "  --fleet           enable VDA 5050 over MQTT (the config's \"fleet\" section; docs/fleet.md)\n"
+         "  --mqtt-broker URL mqtt://HOST[:PORT] or mqtts://HOST[:PORT] (fleet.broker)\n"
+         "  --mqtt-client-id ID\n"
+         "  --vda-interface NAME, --vda-manufacturer NAME, --vda-serial NAME\n"
+         "                    topic levels {interface}/v2/{manufacturer}/{serial}/... (A-Z a-z 0-9 _ . : -)\n"
+         "  --vda-map ID      the map the robot's odometry frame is (node mapId must match)\n"
          "  --help, --version\n"
          "\n"
          "The API token is read from the environment variable MECANUMD_TOKEN, else from\n"
          "the file named by MECANUMD_TOKEN_FILE (a mounted secret), else from the config\n"
          "(server.token). MECANUMD_ALLOWED_HOSTS and MECANUMD_ALLOWED_ORIGINS (comma-\n"
          "separated) add to server.allowed_hosts and server.allowed_origins, as the\n"
-         "flags do. Flags override the config file.\n"
+         "flags do. MECANUMD_MQTT_PASSWORD is the fleet broker's password. Flags override the config file.\n"
          "The start-up line \"listening http=ADDR:PORT ws=ADDR:PORT\" gives the bound ports.\n";
 }
 
@@ -153,12 +160,41 @@ Options ParseOptions(const std::vector<std::string>& args) {
       o.allowed_origins.push_back(origin);
     }
     else if (flag == "--allow-remote-without-token") { no_value(); o.allow_remote_without_token = true; }
+    else if (flag == "--fleet") { no_value(); o.fleet = true; }
+    else if (flag == "--mqtt-broker") {
+      o.mqtt_broker = value();
+      if (o.mqtt_broker->rfind("mqtt://", 0) != 0 && o.mqtt_broker->rfind("mqtts://", 0) != 0) {
+        throw OptionsError(flag + ": must be mqtt://HOST[:PORT] or mqtts://HOST[:PORT] (got \"" + *o.mqtt_broker + "\")");
+      }
+    }
+    else if (flag == "--mqtt-client-id") o.mqtt_client_id = value();
+    else if (flag == "--vda-interface" || flag == "--vda-manufacturer" || flag == "--vda-serial") {
+      const std::string v = value();
+      if (const std::string broken = VdaTopicLevelRule(v); !broken.empty()) throw OptionsError(flag + ": \"" + v + "\" " + broken);
+      (flag == "--vda-interface" ? o.vda_interface : flag == "--vda-manufacturer" ? o.vda_manufacturer : o.vda_serial) = v;
+    }
+    else if (flag == "--vda-map") {
+      o.vda_map = value();
+      if (o.vda_map->empty() || o.vda_map->size() > 128) throw OptionsError(flag + ": must be 1 to 128 characters");
+    }
     else if (flag == "--help" || flag == "-h") { no_value(); o.help = true; }
     else if (flag == "--version") { no_value(); o.version = true; }
     else throw OptionsError("unknown option \"" + flag + "\" (see --help)");
     if (o.config_path.empty()) throw OptionsError("--config: must not be empty");
   }
   return o;
+}
+
+std::optional<std::string> FleetPassword(const FleetSettings& fleet, const Environment& env) {
+  if (env.mqtt_password && !env.mqtt_password->empty()) return env.mqtt_password;
+  if (!fleet.password_file) return std::nullopt;
+  std::ifstream in(*fleet.password_file);
+  if (!in) throw OptionsError("fleet.password_file: cannot read \"" + *fleet.password_file + "\"");
+  std::string line;
+  std::getline(in, line);
+  while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.pop_back();
+  if (line.empty()) throw OptionsError("fleet.password_file: \"" + *fleet.password_file + "\" is empty");
+  return line;
 }
 
 bool IsLoopback(const std::string& address) {
@@ -185,6 +221,14 @@ RobotConfig ApplyOptions(RobotConfig config, const Options& o, const Environment
   if (env.allowed_origins) {
     AddChecked(config.server.allowed_origins, SplitList(*env.allowed_origins), kAllowedOriginsEnvVar, AllowedOriginRule);
   }
+
+  if (o.fleet) config.fleet.enabled = true;
+  if (o.mqtt_broker) config.fleet.broker = *o.mqtt_broker;
+  if (o.mqtt_client_id) config.fleet.client_id = *o.mqtt_client_id;
+  if (o.vda_interface) config.fleet.interface_name = *o.vda_interface;
+  if (o.vda_manufacturer) config.fleet.manufacturer = *o.vda_manufacturer;
+  if (o.vda_serial) config.fleet.serial_number = *o.vda_serial;
+  if (o.vda_map) config.fleet.map_id = *o.vda_map;
 
   if (config.server.port != 0 && config.server.port == config.server.ws_port) {
     throw OptionsError("the HTTP and WebSocket ports must differ (both " + std::to_string(config.server.port) + "); see --port and --ws-port");

@@ -23,6 +23,7 @@ inline constexpr const char* kTokenEnvVar = "MECANUMD_TOKEN";
 inline constexpr const char* kTokenFileEnvVar = "MECANUMD_TOKEN_FILE";
 inline constexpr const char* kAllowedHostsEnvVar = "MECANUMD_ALLOWED_HOSTS";
 inline constexpr const char* kAllowedOriginsEnvVar = "MECANUMD_ALLOWED_ORIGINS";
+inline constexpr const char* kMqttPasswordEnvVar = "MECANUMD_MQTT_PASSWORD";
 
 /// The environment variables mecanumd reads (unset = nullopt).
 struct Environment {
@@ -30,6 +31,7 @@ struct Environment {
   std::optional<std::string> token_file;       ///< MECANUMD_TOKEN_FILE: a file holding the token (a mounted secret)
   std::optional<std::string> allowed_hosts;    ///< MECANUMD_ALLOWED_HOSTS: comma-separated
   std::optional<std::string> allowed_origins;  ///< MECANUMD_ALLOWED_ORIGINS: comma-separated
+  std::optional<std::string> mqtt_password;    ///< MECANUMD_MQTT_PASSWORD: the fleet broker's password
 };
 
 /// Reads the variables above from the process environment.
@@ -44,6 +46,14 @@ struct Options {
   std::vector<std::string> allowed_hosts;    ///< --allowed-host, repeatable
   std::vector<std::string> allowed_origins;  ///< --allowed-origin, repeatable
   bool allow_remote_without_token{false};
+  // VDA 5050 (the config's "fleet" section).
+  bool fleet{false};                          ///< --fleet: enable the MQTT adapter
+  std::optional<std::string> mqtt_broker;     ///< --mqtt-broker URL
+  std::optional<std::string> mqtt_client_id;  ///< --mqtt-client-id
+  std::optional<std::string> vda_interface;   ///< --vda-interface
+  std::optional<std::string> vda_manufacturer;
+  std::optional<std::string> vda_serial;
+  std::optional<std::string> vda_map;
   bool help{false};
   bool version{false};
 };
@@ -62,6 +72,10 @@ struct Options {
 /// origins from the flags and the environment are added to the config's.
 /// Throws OptionsError naming the flag or variable and the rule.
 [[nodiscard]] RobotConfig ApplyOptions(RobotConfig config, const Options& options, const Environment& env);
+
+/// The fleet broker's password: MECANUMD_MQTT_PASSWORD, else the file named by
+/// fleet.password_file, else none. Throws OptionsError for an unreadable file.
+[[nodiscard]] std::optional<std::string> FleetPassword(const FleetSettings& fleet, const Environment& env);
 
 /// True for 127.0.0.0/8, ::1 and "localhost".
 [[nodiscard]] bool IsLoopback(const std::string& address);

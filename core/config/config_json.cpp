@@ -438,6 +438,44 @@ RobotConfig ConfigFromJson(const json& j, const std::string& source) {
     w.Integer("max_command_burst", c.websocket.max_command_burst, 1, 100000);
     w.Finish();
   }
+  if (top.Has("fleet")) {
+    ObjectReader f(top.Raw("fleet"), "/fleet", source);
+    FleetSettings& fl = c.fleet;
+    f.Bool("enabled", fl.enabled);
+    f.String("broker", fl.broker);
+    if (fl.broker.rfind("mqtt://", 0) != 0 && fl.broker.rfind("mqtts://", 0) != 0) {
+      f.Fail("/fleet/broker", "must be mqtt://HOST[:PORT] or mqtts://HOST[:PORT]" + Got(json(fl.broker)));
+    }
+    f.String("client_id", fl.client_id);
+    f.OptionalString("username", fl.username);
+    f.OptionalString("password_file", fl.password_file);
+    f.String("ca_file", fl.ca_file);
+    f.String("cert_file", fl.cert_file);
+    f.String("key_file", fl.key_file);
+    f.String("interface_name", fl.interface_name);
+    f.String("manufacturer", fl.manufacturer);
+    f.String("serial_number", fl.serial_number);
+    f.String("map_id", fl.map_id);
+    for (const auto& [key, value] : {std::pair<const char*, const std::string*>{"interface_name", &fl.interface_name},
+                                     {"manufacturer", &fl.manufacturer},
+                                     {"serial_number", &fl.serial_number}}) {
+      if (const std::string broken = VdaTopicLevelRule(*value); !broken.empty()) f.Fail(std::string("/fleet/") + key, broken + Got(json(*value)));
+    }
+    if (fl.map_id.empty() || fl.map_id.size() > 128) f.Fail("/fleet/map_id", "must be 1 to 128 characters" + Got(json(fl.map_id)));
+    if (fl.client_id.size() > 128) f.Fail("/fleet/client_id", "must be at most 128 characters");
+    f.Number("state_interval_s", fl.state_interval_s, 0.1, 30.0);
+    f.Number("visualization_hz", fl.visualization_hz, 0.0, 50.0);
+    f.Integer("keepalive_s", fl.keepalive_s, 2, 600);
+    f.Integer("reconnect_min_s", fl.reconnect_min_s, 1, 600);
+    f.Integer("reconnect_max_s", fl.reconnect_max_s, 1, 3600);
+    if (fl.reconnect_max_s < fl.reconnect_min_s) f.Fail("/fleet/reconnect_max_s", "must be >= reconnect_min_s (" + std::to_string(fl.reconnect_min_s) + ")");
+    f.Number("local_hold_s", fl.local_hold_s, 0.0, 3600.0);
+    f.Number("deviation_xy_m", fl.deviation_xy_m, 0.0, 10.0, true);
+    f.Number("deviation_theta_rad", fl.deviation_theta_rad, 0.0, 3.14159265, true);
+    f.Number("height_m", fl.height_m, 0.0, 100.0);
+    f.Number("wheel_width_m", fl.wheel_width_m, 0.0, 10.0);
+    f.Finish();
+  }
   top.Finish();
   Validate(c, source);
   return c;
@@ -610,6 +648,29 @@ json ConfigToJson(const RobotConfig& c) {
         {"backlog_close_s", c.websocket.backlog_close_s},
         {"max_commands_per_s", c.websocket.max_commands_per_s},
         {"max_command_burst", c.websocket.max_command_burst}}},
+      {"fleet",
+       {{"enabled", c.fleet.enabled},
+        {"broker", c.fleet.broker},
+        {"client_id", c.fleet.client_id},
+        {"username", c.fleet.username ? json(*c.fleet.username) : json(nullptr)},
+        {"password_file", c.fleet.password_file ? json(*c.fleet.password_file) : json(nullptr)},
+        {"ca_file", c.fleet.ca_file},
+        {"cert_file", c.fleet.cert_file},
+        {"key_file", c.fleet.key_file},
+        {"interface_name", c.fleet.interface_name},
+        {"manufacturer", c.fleet.manufacturer},
+        {"serial_number", c.fleet.serial_number},
+        {"map_id", c.fleet.map_id},
+        {"state_interval_s", c.fleet.state_interval_s},
+        {"visualization_hz", c.fleet.visualization_hz},
+        {"keepalive_s", c.fleet.keepalive_s},
+        {"reconnect_min_s", c.fleet.reconnect_min_s},
+        {"reconnect_max_s", c.fleet.reconnect_max_s},
+        {"local_hold_s", c.fleet.local_hold_s},
+        {"deviation_xy_m", c.fleet.deviation_xy_m},
+        {"deviation_theta_rad", c.fleet.deviation_theta_rad},
+        {"height_m", c.fleet.height_m},
+        {"wheel_width_m", c.fleet.wheel_width_m}}},
   };
 }
 
@@ -683,6 +744,16 @@ RobotConfig ApplyConfigPatch(const RobotConfig& current, const json& patch, std:
     if (changed_start_only->empty() && next.server.token != current.server.token) *changed_start_only = "/server/token";
   }
   return next;
+}
+
+std::string VdaTopicLevelRule(const std::string& value) {
+  if (value.empty()) return "must not be empty";
+  if (value.size() > 128) return "must be at most 128 characters";
+  for (const char c : value) {
+    const bool ok = (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '.' || c == ':' || c == '-';
+    if (!ok) return "may hold only A-Z a-z 0-9 _ . : - (VDA 5050 6.3; '/' and '$' would break the topic), got '" + std::string(1, c) + "'";
+  }
+  return "";
 }
 
 }  // namespace mecanumd

@@ -39,6 +39,9 @@ class ConfigError : public std::runtime_error {
 /// The rule a server.allowed_hosts entry breaks ("" if none): a host name
 /// (letters, digits, '-', '.', '_'), no scheme, port or path.
 [[nodiscard]] std::string AllowedHostRule(const std::string& host);
+/// A VDA 5050 topic level (interfaceName, manufacturer, serialNumber): 1..128
+/// characters of A-Z a-z 0-9 _ . : - (VDA 5050 6.3). Empty string when ok, else the broken rule.
+[[nodiscard]] std::string VdaTopicLevelRule(const std::string& value);
 /// The rule a server.allowed_origins entry breaks ("" if none): exactly
 /// "http://HOST[:PORT]" or "https://HOST[:PORT]", as a browser sends it.
 [[nodiscard]] std::string AllowedOriginRule(const std::string& origin);

@@ -146,6 +146,34 @@ struct WebSocketSettings {
   bool operator==(const WebSocketSettings&) const = default;
 };
 
+/// VDA 5050 over MQTT (docs/fleet.md). Off by default.
+struct FleetSettings {
+  bool enabled{false};
+  std::string broker{"mqtt://127.0.0.1:1883"};  ///< mqtt://HOST[:PORT] or mqtts://HOST[:PORT]
+  std::string client_id;                        ///< empty: "{manufacturer}-{serial_number}"
+  std::optional<std::string> username;
+  /// The password comes from MECANUMD_MQTT_PASSWORD or this file, never from the config itself.
+  std::optional<std::string> password_file;
+  std::string ca_file;    ///< mqtts: CA certificate(s) to verify the broker (empty: the system's)
+  std::string cert_file;  ///< mqtts: client certificate (optional)
+  std::string key_file;   ///< mqtts: client key (optional)
+  std::string interface_name{"uagv"};
+  std::string manufacturer{"mecanumd"};
+  std::string serial_number{"mecanumd-1"};
+  std::string map_id{"map"};
+  double state_interval_s{30.0};    ///< a state at least this often (besides every change)
+  double visualization_hz{1.0};     ///< 0: no visualization messages
+  int keepalive_s{10};
+  int reconnect_min_s{1};           ///< backoff from this...
+  int reconnect_max_s{30};          ///< ...doubling up to this
+  double local_hold_s{5.0};         ///< operatingMode stays MANUAL this long after a local operator's last motion command
+  double deviation_xy_m{0.05};      ///< the vehicle's normal tolerance for a node (allowedDeviationXY 0 or absent)
+  double deviation_theta_rad{0.10}; ///< same for allowedDeviationTheta
+  double height_m{0.0};             ///< factsheet heightMax (not known from the wheels: set it)
+  double wheel_width_m{0.04};       ///< factsheet wheel width
+  bool operator==(const FleetSettings&) const = default;
+};
+
 struct RobotConfig {
   std::string name;
   std::string description;
@@ -156,6 +184,7 @@ struct RobotConfig {
   DriveSettings drive;
   ServerSettings server;
   WebSocketSettings websocket;
+  FleetSettings fleet;
   bool operator==(const RobotConfig&) const = default;
 };
 

@@ -150,9 +150,19 @@ void OrderMachine::Traverse() {
   ++revision_;
 }
 
-int OrderMachine::Advance(const Pose2d& pose) {
+bool OrderMachine::PassesWithin(const Node& node, const Pose2d& from, const Pose2d& to) const {
+  if (!node.position) return false;
+  const double sx = to.x_m - from.x_m, sy = to.y_m - from.y_m;
+  const double len2 = sx * sx + sy * sy;
+  double k = 0.0;
+  if (len2 > 0.0) k = std::clamp(((node.position->x - from.x_m) * sx + (node.position->y - from.y_m) * sy) / len2, 0.0, 1.0);
+  const Pose2d closest{from.x_m + k * sx, from.y_m + k * sy, from.theta_rad + k * WrapPi(to.theta_rad - from.theta_rad)};
+  return WithinDeviation(node, closest) || WithinDeviation(node, to);
+}
+
+int OrderMachine::Advance(const Pose2d& from, const Pose2d& to) {
   int traversed = 0;
-  while (!node_states_.empty() && node_states_.front().released && WithinDeviation(node_states_.front(), pose)) {
+  while (!node_states_.empty() && node_states_.front().released && PassesWithin(node_states_.front(), from, to)) {
     Traverse();
     ++traversed;
   }

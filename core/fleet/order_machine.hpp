@@ -60,7 +60,11 @@ class OrderMachine {
   /// Counts every next released node whose deviation range holds `pose` as
   /// traversed (removing it and the edge leading to it, setting lastNodeId).
   /// Returns how many were traversed.
-  int Advance(const Pose2d& pose);
+  int Advance(const Pose2d& pose) { return Advance(pose, pose); }
+  /// The same for the motion from `from` to `to` (one sampling step): a node
+  /// counts as traversed when the straight move between them passes within
+  /// its deviation range, so a fast pass between two samples is not missed.
+  int Advance(const Pose2d& from, const Pose2d& to);
 
   /// Drops the nodes and edges still to go (cancelOrder, or the vehicle
   /// stopping the order itself); orderId and orderUpdateId are kept.
@@ -78,6 +82,8 @@ class OrderMachine {
 
   /// Whether `pose` is within node's deviation range (xy, and theta when the node has one).
   [[nodiscard]] bool WithinDeviation(const Node& node, const Pose2d& pose) const;
+  /// The closest point to the node on the move from `from` to `to` (heading interpolated) is within its range.
+  [[nodiscard]] bool PassesWithin(const Node& node, const Pose2d& from, const Pose2d& to) const;
   [[nodiscard]] double DeviationXY(const Node& node) const;
 
   // Action states (instant actions; orders carry no actions this vehicle can perform).

@@ -191,7 +191,7 @@ void CannotUse(Fields& f, const std::vector<std::string>& keys, const std::strin
 
 json ParsePayload(std::string_view payload) {
   if (payload.size() > kMaxMessageBytes) {
-    throw Invalid{"/", "the message is " + std::to_string(payload.size()) + " bytes; at most " + std::to_string(kMaxMessageBytes) + " are accepted"};
+    throw Invalid{"/", "the message is larger than " + std::to_string(kMaxMessageBytes) + " bytes, the most this vehicle accepts (factsheet msgLen)"};
   }
   try {
     return json::parse(payload);
@@ -418,16 +418,6 @@ std::string FormatTimestamp(std::int64_t unix_ms) {
   char out[48];
   std::snprintf(out, sizeof out, "%.*s.%03dZ", static_cast<int>(n), buf, static_cast<int>(unix_ms % 1000));
   return out;
-}
-
-std::string TopicLevelRule(const std::string& value) {
-  if (value.empty()) return "must not be empty";
-  if (value.size() > kMaxIdLen) return "must be at most " + std::to_string(kMaxIdLen) + " characters";
-  for (const char c : value) {
-    const bool ok = (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '.' || c == ':' || c == '-';
-    if (!ok) return "may hold only A-Z a-z 0-9 _ . : - (VDA 5050 6.3), got '" + std::string(1, c) + "'";
-  }
-  return "";
 }
 
 }  // namespace mecanumd::fleet

@@ -144,8 +144,4 @@ using Rejection = std::vector<VdaError>;
 /// ISO 8601 UTC with milliseconds, "2026-12-16T17:40:03.120Z", of a system_clock time in ms since the epoch.
 [[nodiscard]] std::string FormatTimestamp(std::int64_t unix_ms);
 
-/// serialNumber / manufacturer / interfaceName rule for a topic level:
-/// non-empty, at most kMaxIdLen, only A-Z a-z 0-9 _ . : - (6.3). Empty string when ok.
-[[nodiscard]] std::string TopicLevelRule(const std::string& value);
-
 }  // namespace mecanumd::fleet

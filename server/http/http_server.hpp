@@ -14,6 +14,8 @@
 #include <optional>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 namespace mecanumd {
 class ControlLoop;
 }
@@ -34,6 +36,8 @@ struct HttpServerOptions {
   const EdgePolicy* edge{nullptr};
   /// WebSocket counters for /metrics; empty when there is no WebSocket server.
   std::function<WsStats()> ws_stats;
+  /// GET /api/v1/fleet (the VDA 5050 adapter's status); empty: {"enabled": false}.
+  std::function<nlohmann::json()> fleet_status;
 };
 
 class HttpServer {

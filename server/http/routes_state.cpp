@@ -86,6 +86,12 @@ void RegisterStateRoutes(Router& router, const RouteContext& ctx) {
                {"websocket_url", "ws://" + host + ":" + std::to_string(ctx.ws_port.load()) + "/api/v1/ws"}});
   });
 
+  // The VDA 5050 adapter: connection, topics, operating mode and the last
+  // state message it published (docs/fleet.md).
+  router.Get("/api/v1/fleet", [&ctx](const HttpRequest&, httplib::Response& res) {
+    ReplyJson(res, 200, ctx.options.fleet_status ? ctx.options.fleet_status() : json{{"enabled", false}});
+  });
+
   auto cache = std::make_shared<StateCache>();
   router.Get("/api/v1/state", [&ctx, cache](const HttpRequest&, httplib::Response& res) {
     res.status = 200;

@@ -164,3 +164,13 @@ TEST(OrderMachine, ActionStatesLifecycleAndBound) {
   EXPECT_EQ(m.action_states().size(), kMaxActionStates);
   EXPECT_EQ(m.action_states().back().action_id, "s39");
 }
+
+TEST(OrderMachine, AFastPassBetweenTwoSamplesStillTraversesTheNode) {
+  OrderMachine m;
+  ASSERT_EQ(m.Accept(MustParse(OrderJson("o1", 0, {{"A", 0, 0}, {"B", 1, 0}, {"C", 2, 0}})), kOrigin).outcome, OrderMachine::Outcome::kAcceptedNew);
+  // Neither sample is within 0.1 m of B, the move between them passes 0.05 m from it.
+  EXPECT_EQ(m.Advance({0.8, 0.05, 0.0}, {1.2, 0.05, 0.0}), 1);
+  EXPECT_EQ(m.last_node_id(), "B");
+  // A move that passes 0.3 m away does not.
+  EXPECT_EQ(m.Advance({1.8, 0.3, 0.0}, {2.2, 0.3, 0.0}), 0);
+}

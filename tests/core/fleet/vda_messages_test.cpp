@@ -1,6 +1,7 @@
 // Parsing of order and instantActions: valid messages become values, every
 // malformed one is one error of the spec's type naming the field.
 
+#include "core/config/config_json.hpp"
 #include "core/fleet/vda_messages.hpp"
 #include "tests/core/fleet/fleet_test_support.hpp"
 
@@ -154,9 +155,9 @@ TEST(VdaInstantActions, ParsesAndRejects) {
 }
 
 TEST(VdaTopics, LevelRuleAndTimestamp) {
-  EXPECT_EQ(TopicLevelRule("robot_1.a:b-c"), "");
-  EXPECT_NE(TopicLevelRule("a/b"), "");
-  EXPECT_NE(TopicLevelRule("a$"), "");
-  EXPECT_NE(TopicLevelRule(""), "");
+  EXPECT_EQ(mecanumd::VdaTopicLevelRule("robot_1.a:b-c"), "");
+  EXPECT_NE(mecanumd::VdaTopicLevelRule("a/b"), "");
+  EXPECT_NE(mecanumd::VdaTopicLevelRule("a$"), "");
+  EXPECT_NE(mecanumd::VdaTopicLevelRule(""), "");
   EXPECT_EQ(FormatTimestamp(1492256403120), "2017-04-15T11:40:03.120Z");
 }
