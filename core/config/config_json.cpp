@@ -465,7 +465,7 @@ RobotConfig ConfigFromJson(const json& j, const std::string& source) {
     if (fl.client_id.size() > 128) f.Fail("/fleet/client_id", "must be at most 128 characters");
     f.Number("state_interval_s", fl.state_interval_s, 0.1, 30.0);
     f.Number("visualization_hz", fl.visualization_hz, 0.0, 50.0);
-    f.Integer("keepalive_s", fl.keepalive_s, 2, 600);
+    f.Integer("keepalive_s", fl.keepalive_s, 5, 600);  // libmosquitto refuses less than 5
     f.Integer("reconnect_min_s", fl.reconnect_min_s, 1, 600);
     f.Integer("reconnect_max_s", fl.reconnect_max_s, 1, 3600);
     if (fl.reconnect_max_s < fl.reconnect_min_s) f.Fail("/fleet/reconnect_max_s", "must be >= reconnect_min_s (" + std::to_string(fl.reconnect_min_s) + ")");

@@ -157,7 +157,9 @@ json FactsheetJson(const FactsheetInputs& in, const ChassisKinematics& kinematic
       {"factsheetRequest", "Publishes this factsheet."},
       {"initPosition", "Sets the odometry pose (x, y, theta on mapId) and lastNodeId."}};
   for (const auto& [type, text] : descriptions) {
-    json a = {{"actionType", type}, {"actionDescription", text}, {"actionScopes", json::array({"INSTANT"})}, {"blockingTypes", json::array({"NONE", "SOFT", "HARD"})}};
+    // No "blockingTypes": the official 2.1.0 schema puts its enum on the array
+    // itself, so no array validates; every blocking type is accepted.
+    json a = {{"actionType", type}, {"actionDescription", text}, {"actionScopes", json::array({"INSTANT"})}};
     if (std::string(type) == "initPosition") {
       a["actionParameters"] = json::array({{{"key", "x"}, {"valueDataType", "NUMBER"}},
                                            {{"key", "y"}, {"valueDataType", "NUMBER"}},

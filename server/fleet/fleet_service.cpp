@@ -93,6 +93,7 @@ fleet::HeaderFields FleetService::Header(std::atomic<std::uint32_t>& counter) co
 
 void FleetService::Start() {
   mqtt_->Start();
+  if (const std::string error = mqtt_->stats().last_error; !error.empty()) spdlog::warn("fleet: {} (retrying with backoff)", error);
   spdlog::info("fleet: VDA 5050 {} on {} as {}* (client id {})", fleet::kProtocolVersion, config_.fleet.broker, prefix_,
                config_.fleet.client_id.empty() ? config_.fleet.manufacturer + "-" + config_.fleet.serial_number : config_.fleet.client_id);
   thread_ = std::thread([this] { Run(); });
@@ -227,6 +228,7 @@ void FleetService::HandleOrder(const std::string& payload, const Telemetry& t) {
     return;
   }
   if (result.outcome == fleet::OrderMachine::Outcome::kIgnoredDuplicate) return;
+  if (result.outcome == fleet::OrderMachine::Outcome::kAcceptedNew) plan_id_ = 0;  // nothing driven of this order yet
   spdlog::info("fleet: order {} update {} accepted ({} nodes to go)", order.order_id, order.order_update_id, order_.node_states().size());
 }
 
@@ -256,6 +258,7 @@ void FleetService::RunInstantAction(const fleet::Action& a, const Telemetry& t) 
     order_.AddAction(a, ActionStatus::kRunning);
     if (!plan_done_) StopMotion();
     plan_done_ = true;
+    plan_id_ = 0;
     order_.ClearRoute();
     waiting_for_rest_.push_back(a.action_id);
   } else if (type == "startPause") {
@@ -306,6 +309,7 @@ void FleetService::Interrupt(const std::string& type, const std::string& level, 
   order_.ClearRoute();
   AddMessageError(std::move(e));
   plan_done_ = true;
+  plan_id_ = 0;
 }
 
 void FleetService::MonitorPlan(const Telemetry& t) {

@@ -39,7 +39,7 @@ const hasError = (s, type) => s.errors.some((e) => e.errorType === type);
 const ref = (e, key) => e.errorReferences?.find((r) => r.referenceKey === key)?.referenceValue;
 
 function assertSchemasClean() {
-  assert.deepEqual(master.invalid.map((i) => `${i.topic}: ${i.errors.join("; ")}`), [], "every published message validates against the VDA 5050 schemas");
+  assert.deepEqual(master.invalid.slice(0, 3).map((i) => `${i.topic}: ${i.errors.join("; ")} ${JSON.stringify(i.body).slice(0, 300)}`), [], "every published message validates against the VDA 5050 schemas");
 }
 
 async function pose(r) {
@@ -287,7 +287,7 @@ describe("VDA 5050 over MQTT", () => {
     await master.sendOrder(r.serial, order("ol2", 0, [{ id: "S", x: 0.2, y: 0.3, dev: 0.5 }, { id: "B", x: 0.2, y: 0 }]));
     await master.waitFor(r.serial, "state", (b) => b.errors.some((e) => e.errorType === "orderError" && /MANUAL/.test(e.errorDescription)), 5000, "refused while MANUAL", since2);
     await r.waitForState((s) => s.mode === "idle", 10000, "goto finished");
-    await master.waitFor(r.serial, "state", (b) => b.operatingMode === "AUTOMATIC", 5000, "AUTOMATIC again");
+    await master.waitFor(r.serial, "state", (b) => b.operatingMode === "AUTOMATIC", 5000, "AUTOMATIC again", since2);
     await master.sendOrder(r.serial, order("ol2", 0, [{ id: "S", x: 0.2, y: 0.3, dev: 0.5 }, { id: "B", x: 0.2, y: 0 }]));
     await master.waitFor(r.serial, "state", (b) => b.orderId === "ol2" && b.lastNodeId === "B" && !b.driving, 10000, "ol2 done");
     assertSchemasClean();

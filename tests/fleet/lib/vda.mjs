@@ -59,7 +59,7 @@ export class Broker {
     this.dir = mkdtempSync(join(tmpdir(), "mecanumd_broker_"));
     this.port = await freePort();
     const conf = join(this.dir, "mosquitto.conf");
-    writeFileSync(conf, `listener ${this.port} 127.0.0.1\nallow_anonymous true\npersistence false\nlog_dest stderr\nlog_type error\nlog_type warning\nmax_keepalive 600\n`);
+    writeFileSync(conf, `listener ${this.port} 127.0.0.1\nallow_anonymous true\npersistence false\nlog_dest stderr\nlog_type error\nlog_type warning\nlog_type notice\nlog_type subscribe\nmax_keepalive 600\n`);
     this.output = "";
     this.proc = spawn(MOSQUITTO, ["-c", conf], { stdio: ["ignore", "pipe", "pipe"] });
     this.proc.stderr.on("data", (d) => { this.output += d.toString(); });
@@ -122,7 +122,7 @@ export function robotConfig({ serial, brokerUrl, rateHz = 200, fleet = {} }) {
   config.loop = { rate_hz: rateHz, realtime: { enabled: false, priority: 80, cpu: null } };
   config.fleet = {
     enabled: true, broker: brokerUrl, interface_name: INTERFACE, manufacturer: MANUFACTURER, serial_number: serial, map_id: MAP,
-    visualization_hz: 2, keepalive_s: 2, reconnect_min_s: 1, reconnect_max_s: 2, local_hold_s: 1.0, height_m: 0.3, ...fleet,
+    visualization_hz: 2, keepalive_s: 5, reconnect_min_s: 1, reconnect_max_s: 2, local_hold_s: 1.0, height_m: 0.3, ...fleet,
   };
   return config;
 }

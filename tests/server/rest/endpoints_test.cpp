@@ -232,12 +232,12 @@ TEST_F(Endpoints, OpenApiIsValidJsonListingEveryPath) {
       {"/api/v1/config", "patch"}, {"/api/v1/kinematics", "get"}, {"/api/v1/kinematics/inverse", "post"},
       {"/api/v1/kinematics/forward", "post"}, {"/api/v1/limits/max-twist", "post"}, {"/api/v1/limits/region", "get"},
       {"/api/v1/openapi.json", "get"}, {"/", "get"}, {"/api/v1/cmd/goto", "post"}, {"/api/v1/cmd/path", "post"},
-      {"/api/v1/motion", "get"}, {"/api/v1/motion/plan", "post"}};
+      {"/api/v1/motion", "get"}, {"/api/v1/motion/plan", "post"}, {"/api/v1/fleet", "get"}};
   for (const auto& [path, method] : routes) {
     EXPECT_TRUE(r.body["paths"].contains(path) && r.body["paths"][path].contains(method)) << method << " " << path;
   }
   // And nothing documented that the server does not answer.
-  EXPECT_EQ(r.body["paths"].size(), 23u);
+  EXPECT_EQ(r.body["paths"].size(), 24u);
 }
 
 TEST_F(Endpoints, RootServesTheDashboard) {
