@@ -98,6 +98,8 @@ Environment ReadEnvironment() {
 std::string Usage() {
   return "usage: mecanumd [--config FILE] [--bind ADDR] [--port N] [--ws-port N] [--log-level LEVEL]\n"
          "                [--allowed-host NAME]... [--allowed-origin ORIGIN]... [--allow-remote-without-token]\n"
+         "                [--fleet] [--mqtt-broker URL] [--mqtt-client-id ID] [--vda-interface NAME]\n"
+         "                [--vda-manufacturer NAME] [--vda-serial NAME] [--vda-map ID]\n"
          "\n"
          "  --config FILE     robot config (default config/paper_mecanum.json: simulated drive)\n"
          "  --bind ADDR       listen address for HTTP and WebSocket (default 127.0.0.1)\n"

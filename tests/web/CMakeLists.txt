@@ -9,7 +9,7 @@ endif()
 
 find_program(MECANUMD_NODE node)
 set(web_artifacts ${CMAKE_CURRENT_BINARY_DIR}/artifacts)
-foreach(suite dashboard wheelcheck edge)
+foreach(suite dashboard wheelcheck edge fleet)
   if(MECANUMD_NODE)
     add_test(NAME web_${suite}
       COMMAND ${MECANUMD_NODE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/${suite}.test.mjs)

@@ -8,6 +8,7 @@ import { RegionView } from "./region.js";
 import { Plots } from "./plots.js";
 import { WheelCheck } from "./wheelcheck.js";
 import { Health } from "./health.js";
+import { FleetPanel } from "./fleet.js";
 import { ConfigPanel } from "./config_panel.js";
 
 const $ = (id) => document.getElementById(id);
@@ -20,12 +21,13 @@ const region = new RegionView($("region"), api);
 const plots = new Plots();
 const wheelCheck = new WheelCheck(conn);
 const health = new Health(conn, api);
+const fleet = new FleetPanel(api, topView);
 const configPanel = new ConfigPanel(api);
 let watchOnly = false;
 let estopLatched = false;
 
 // For the browser tests and for curious users: the newest telemetry and state.
-window.mecanumd = { api, conn, teleop, topView, region, plots, wheelCheck, telemetry: null };
+window.mecanumd = { api, conn, teleop, topView, region, plots, wheelCheck, fleet, telemetry: null };
 
 // ---- Token: asked once, kept for the session (sessionStorage). ----
 

@@ -51,6 +51,12 @@ export class TopView {
     this.trail = [];
   }
 
+  /** The VDA 5050 order to draw: {last: {id, x, y} | null, nodes: [{id, x, y, released}]}, or null. */
+  setOrder(order) {
+    this.order = order;
+    this.view.request();
+  }
+
   update(t) {
     this.telemetry = t;
     const p = t.pose;
@@ -134,6 +140,34 @@ export class TopView {
       ctx.beginPath();
       this.trail.forEach((p, i) => (i ? ctx.lineTo(sx(p.x), sy(p.y)) : ctx.moveTo(sx(p.x), sy(p.y))));
       ctx.stroke();
+    }
+
+    // The VDA 5050 order: the last node, then the nodes to go; released edges
+    // solid, the horizon dashed.
+    if (this.order && this.order.nodes.length + (this.order.last ? 1 : 0) > 0) {
+      const pts = (this.order.last ? [{ ...this.order.last, released: true, done: true }] : []).concat(this.order.nodes);
+      ctx.lineWidth = 2.5;
+      for (let i = 1; i < pts.length; ++i) {
+        ctx.strokeStyle = pts[i].released ? "#15803d" : "#94a3b8";
+        ctx.setLineDash(pts[i].released ? [] : [6, 5]);
+        ctx.beginPath();
+        ctx.moveTo(sx(pts[i - 1].x), sy(pts[i - 1].y));
+        ctx.lineTo(sx(pts[i].x), sy(pts[i].y));
+        ctx.stroke();
+      }
+      ctx.setLineDash([]);
+      ctx.font = "11px system-ui, sans-serif";
+      for (const p of pts) {
+        ctx.beginPath();
+        ctx.arc(sx(p.x), sy(p.y), 5, 0, 2 * Math.PI);
+        ctx.fillStyle = p.done ? "#64748b" : p.released ? "#15803d" : "#f8fafc";
+        ctx.strokeStyle = p.released ? "#14532d" : "#64748b";
+        ctx.lineWidth = 1.5;
+        ctx.fill();
+        ctx.stroke();
+        ctx.fillStyle = "#0f172a";
+        ctx.fillText(p.id, sx(p.x) + 7, sy(p.y) - 7);
+      }
     }
 
     // Target marker (click).

@@ -433,5 +433,38 @@ TEST(ApplyConfigPatch, KeepsTheTokenUnlessThePatchNamesIt) {
   EXPECT_EQ(start_only, "/server/token");
 }
 
+TEST(ConfigLoader, FleetIsOffByDefaultAndReadsItsSection) {
+  const RobotConfig off = ConfigFromJson(PaperJson(), "x");
+  EXPECT_FALSE(off.fleet.enabled);
+  json j = PaperJson();
+  j["fleet"] = {{"enabled", true},           {"broker", "mqtts://broker.example:8883"}, {"serial_number", "robot_7.a:b-c"},
+                {"map_id", "hall 2"},         {"username", "agv"},                       {"visualization_hz", 5},
+                {"keepalive_s", 20},          {"deviation_xy_m", 0.1}};
+  const RobotConfig c = ConfigFromJson(j, "x");
+  EXPECT_TRUE(c.fleet.enabled);
+  EXPECT_EQ(c.fleet.broker, "mqtts://broker.example:8883");
+  EXPECT_EQ(c.fleet.serial_number, "robot_7.a:b-c");
+  EXPECT_EQ(c.fleet.username, std::optional<std::string>("agv"));
+  EXPECT_EQ(c.fleet.keepalive_s, 20);
+  // Round trip through the effective config.
+  EXPECT_EQ(ConfigFromJson(ConfigToJson(c), "x").fleet, c.fleet);
+}
+
+TEST(ConfigLoader, FleetErrorsNameTheFieldAndTheRule) {
+  const std::vector<std::pair<json, std::string>> cases = {
+      {{{"serial_number", "a/b"}}, "/fleet/serial_number: may hold only"},
+      {{{"manufacturer", ""}}, "/fleet/manufacturer: must not be empty"},
+      {{{"broker", "tcp://x"}}, "/fleet/broker: must be mqtt://"},
+      {{{"keepalive_s", 2}}, "/fleet/keepalive_s: must be between 5 and 600"},
+      {{{"reconnect_min_s", 10}, {"reconnect_max_s", 5}}, "/fleet/reconnect_max_s: must be >= reconnect_min_s"},
+      {{{"password", "secret"}}, "/fleet/password: unknown field"},
+  };
+  for (const auto& [section, message] : cases) {
+    json j = PaperJson();
+    j["fleet"] = section;
+    EXPECT_THAT(ErrorOf(j).what(), HasSubstr(message)) << section.dump();
+  }
+}
+
 }  // namespace
 }  // namespace mecanumd
