@@ -28,11 +28,12 @@ RUN --mount=type=cache,target=/root/.cache/ccache \
 
 FROM debian:bookworm-slim
 # The shared libraries the binary links (Debian's cpp-httplib, spdlog and fmt are
-# shared libraries; OpenSSL, brotli and zlib come with cpp-httplib's package).
+# shared libraries; OpenSSL, brotli and zlib come with cpp-httplib's package;
+# libmosquitto1 is the MQTT client of the VDA 5050 adapter, docs/fleet.md).
 # The container test runs ldd in the image, so a missing one fails there.
 RUN apt-get update -qq \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
-      libcpp-httplib0.11 libspdlog1.10 libfmt9 \
+      libcpp-httplib0.11 libspdlog1.10 libfmt9 libmosquitto1 \
  && rm -rf /var/lib/apt/lists/* /var/cache/apt/*.bin /var/cache/apt/archives/*.deb \
  && useradd --system --uid 10001 --user-group --no-create-home --home-dir /opt/mecanumd --shell /usr/sbin/nologin mecanumd
 WORKDIR /opt/mecanumd
