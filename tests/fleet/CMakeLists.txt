@@ -8,6 +8,10 @@ if(NOT TARGET mecanumd)
   return()
 endif()
 
+add_executable(fleet_broker_url_test broker_url_test.cpp)
+target_link_libraries(fleet_broker_url_test PRIVATE mecanumd_fleet_server GTest::gtest_main)
+gtest_discover_tests(fleet_broker_url_test TEST_PREFIX "fleet." PROPERTIES LABELS fleet)
+
 find_program(MECANUMD_NODE node)
 foreach(suite order fleet20)
   if(MECANUMD_NODE)

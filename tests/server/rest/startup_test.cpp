@@ -37,7 +37,8 @@ TEST(Startup, MissingConfigFileExitsNonZero) {
 TEST(Startup, BadFlagsExitNonZeroWithOneLine) {
   for (const std::vector<std::string>& args :
        std::vector<std::vector<std::string>>{{"--port", "http"}, {"--port", "70000"}, {"--warp-drive"}, {"--log-level", "chatty"},
-                                             {"--bind", "not an address"}, {"--port"}, {"--port", "9000", "--ws-port", "9000"}}) {
+                                             {"--bind", "not an address"}, {"--port"}, {"--port", "9000", "--ws-port", "9000"},
+                                             {"--vda-serial", "a/b"}, {"--mqtt-broker", "tcp://x"}, {"--fleet=yes"}}) {
     const RunResult r = RunToExit(args);
     EXPECT_NE(r.exit_code, 0) << args[0];
     EXPECT_EQ(Lines(r.output), 1u) << r.output;
