@@ -8,4 +8,9 @@ target_link_libraries(motion_e2e_test PRIVATE mecanumd_server_test_support mecan
                       nlohmann_json::nlohmann_json GTest::gtest_main Threads::Threads)
 target_include_directories(motion_e2e_test PRIVATE ${PROJECT_SOURCE_DIR})
 add_dependencies(motion_e2e_test mecanumd)
-gtest_discover_tests(motion_e2e_test TEST_PREFIX "motion_e2e." PROPERTIES LABELS motion TIMEOUT 120 DISCOVERY_TIMEOUT 30)
+# Each exchange goes to the contract log too (tests/contract validates it afterwards).
+gtest_discover_tests(motion_e2e_test TEST_PREFIX "motion_e2e."
+  PROPERTIES LABELS motion TIMEOUT 120
+             ENVIRONMENT MECANUMD_CONTRACT_LOG=${MECANUMD_CONTRACT_LOG}
+             FIXTURES_REQUIRED rest_exchanges
+  DISCOVERY_TIMEOUT 30)
