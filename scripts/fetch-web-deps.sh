@@ -3,7 +3,8 @@
 #   web/node_modules        uPlot, served with the dashboard (runtime)
 #   tests/web/node_modules  playwright-core, for the browser tests only
 #   tests/contract/node_modules  ajv and @redocly/cli, for the contract checks only
-# Usage: scripts/fetch-web-deps.sh [web|tests|all]   (default all; "tests" is both
+#   tests/fleet/node_modules  mqtt and ajv, for the VDA 5050 tests only
+# Usage: scripts/fetch-web-deps.sh [web|tests|all]   (default all; "tests" is all
 # test folders; a container image needs only "web"). Skips a folder whose node_modules was installed from
 # the same lock file (stamp: node_modules/.mecanumd-lock.sha256).
 set -euo pipefail
@@ -27,7 +28,7 @@ fetch() {
 
 case "$which" in
   web) fetch web ;;
-  tests) fetch tests/web; fetch tests/contract ;;
-  all) fetch web; fetch tests/web; fetch tests/contract ;;
+  tests) fetch tests/web; fetch tests/contract; fetch tests/fleet ;;
+  all) fetch web; fetch tests/web; fetch tests/contract; fetch tests/fleet ;;
   *) echo "usage: $0 [web|tests|all]" >&2; exit 2 ;;
 esac

@@ -8,6 +8,7 @@ import { RegionView } from "./region.js";
 import { Plots } from "./plots.js";
 import { WheelCheck } from "./wheelcheck.js";
 import { Health } from "./health.js";
+import { FleetPanel } from "./fleet.js";
 import { ConfigPanel } from "./config_panel.js";
 import { GotoPanel } from "./goto.js";
 
@@ -21,13 +22,14 @@ const region = new RegionView($("region"), api);
 const plots = new Plots();
 const wheelCheck = new WheelCheck(conn);
 const health = new Health(conn, api);
+const fleet = new FleetPanel(api, topView);
 const configPanel = new ConfigPanel(api);
 const gotoPanel = new GotoPanel(api, topView, $("goto-slot"));
 let watchOnly = false;
 let estopLatched = false;
 
 // For the browser tests and for curious users: the newest telemetry and state.
-window.mecanumd = { api, conn, teleop, topView, region, plots, wheelCheck, gotoPanel, telemetry: null };
+window.mecanumd = { api, conn, teleop, topView, region, plots, wheelCheck, gotoPanel, fleet, telemetry: null };
 
 // ---- Token: asked once, kept for the session (sessionStorage). ----
 
