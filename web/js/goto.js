@@ -97,11 +97,23 @@ export class GotoPanel {
     );
   }
 
+  // The text changes with every snapshot while a plan runs; the buttons are
+  // rebuilt only when the set changes, so a click never lands on a button
+  // that has just been replaced.
   render(text, kind = null, buttons = []) {
     this.slot.dataset.text = text;
     this.slot.dataset.kind = kind || "";
     this.slot.dataset.available = "true";
-    this.slot.replaceChildren(document.createTextNode(text));
+    if (!this.textNode || this.textNode.parentNode !== this.slot) {
+      this.textNode = document.createTextNode("");
+      this.slot.replaceChildren(this.textNode);
+      this.buttonIds = "";
+    }
+    this.textNode.data = text;
+    const ids = buttons.map(([id]) => id).join(",");
+    if (ids === this.buttonIds) return;
+    this.buttonIds = ids;
+    this.slot.replaceChildren(this.textNode);
     for (const [id, label, onClick] of buttons) {
       const b = document.createElement("button");
       b.id = id;
