@@ -75,7 +75,10 @@ TEST(ProcessFaults, FrozenForASecondNoCatchUpBurstAndTheStaleCommandIsNotObeyed)
 
   // One last command, the state it left, then the process frozen.
   ASSERT_EQ(SendJson(client, "POST", "/api/v1/cmd/twist", {{"vx", 0.2}}).status, 200);
-  const json before = Get(client, "/api/v1/state").body;
+  // Freeze only once the loop has taken it (on a loaded machine the reply can
+  // come before the loop's next cycle; a command still queued during the
+  // freeze is taken, fresh, after it).
+  const json before = WaitForState(client, [](const json& st) { return st["command"]["age_s"].get<double>() < 0.05; }, 2s);
   const auto frozen_at = Clock::now();
   ASSERT_EQ(kill(server.pid(), SIGSTOP), 0);
   std::this_thread::sleep_for(1s);
