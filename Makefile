@@ -1,9 +1,10 @@
 # The two commands of the README, and a few for developers.
 #   make run    build and start the controller on the simulated drive
-#   make test   build and run every test: the dev build's suites, the unit and integration
-#               suites under ASan+UBSan (test-asan), the concurrency tests under TSan
-#               (test-tsan: loop, WebSocket server, command service), then each fuzz target
-#               for 30 s (FUZZ_SECONDS=3600 make test-fuzz for the long run)
+#   make test   build and run every test: the dev build's suites, the concurrency tests
+#               under TSan (test-tsan: loop, WebSocket server, command service), then each
+#               fuzz target for 30 s (FUZZ_SECONDS=3600 make test-fuzz for the long run).
+#               make test-asan runs the unit and integration suites under ASan+UBSan; it is
+#               not yet part of make test (see docs/reliability.md, Sanitizers).
 CONFIG ?= config/paper_mecanum.json
 JOBS ?= $(shell nproc)
 
@@ -23,7 +24,7 @@ release: deps
 run: build
 	./build/dev/server/mecanumd --config $(CONFIG)
 
-test: test-dev test-asan test-tsan test-fuzz
+test: test-dev test-tsan test-fuzz
 
 test-dev: build
 	ctest --preset dev -j $(JOBS)

@@ -346,7 +346,10 @@ struct Harness {
       case 1:
         node->BeginReset(now_s);
         if (before == NodePhase::kFault) {
-          FUZZ_CHECK(node->phase() == NodePhase::kEnabling && node->fault() == can::NodeFault::kNone, "reset");
+          // A rebooted CiA 402 drive is configured again (SDO set-up) before it enables.
+          FUZZ_CHECK((node->phase() == NodePhase::kEnabling || node->phase() == NodePhase::kConfiguring) &&
+                         node->fault() == can::NodeFault::kNone,
+                     "reset");
           seen.reset_pending = true;
           seen.reset_record = record_;
           seen.reset_s = now_s;

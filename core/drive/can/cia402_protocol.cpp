@@ -133,7 +133,7 @@ std::optional<Emcy> DecodeEmcy(const Frame& f, std::uint8_t node_id) {
 std::optional<SdoWriteRequest> DecodeSdoWrite(const Frame& f, std::uint8_t node_id) {
   if (!IsStandardData(f) || StandardId(f) != kSdoRxBase + node_id || f.len < 8) return std::nullopt;
   const std::uint8_t cmd = f.data[0];
-  if ((cmd & 0xE3) != 0x23) return std::nullopt;  // only expedited, size-indicated downloads
+  if ((cmd & 0xF3) != 0x23) return std::nullopt;  // only expedited, size-indicated downloads, reserved bit 4 clear
   SdoWriteRequest r;
   r.size_bytes = static_cast<std::uint8_t>(4 - ((cmd >> 2) & 0x03));
   r.index = GetU16(f, 1);

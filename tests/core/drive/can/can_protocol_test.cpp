@@ -154,6 +154,8 @@ TEST(Cia402Frames, NmtSyncHeartbeatAndSdo) {
   EXPECT_EQ(w->subindex, 1);
   EXPECT_EQ(w->value, 0x007F012CU);
   EXPECT_EQ(w->size_bytes, 4);
+  // 0x33: an expedited download with the reserved bit 4 set is not one (found by fuzz_can_frames).
+  EXPECT_FALSE(cia402::DecodeSdoWrite(Raw(0x605, {0x33, 0x16, 0x10, 1, 0x2C, 0x01, 0x7F, 0}), 5));
   const auto hb = cia402::DecodeHeartbeat(Raw(0x705, {0x05}), 5);
   ASSERT_TRUE(hb);
   EXPECT_EQ(*hb, cia402::NmtState::kOperational);
