@@ -333,7 +333,10 @@ TEST_P(MalformedWs, GetsItsErrorOrCloseAndChangesNothing) {
       }
       EXPECT_FALSE((*e)["message"].get<std::string>().empty());
     }
-    // The connection still works.
+    // The connection still works. After a flood the client's message budget
+    // may still be spent (a refill of the burst takes 0.2 s at the default
+    // rate): wait for it rather than race it.
+    if (std::string_view(c.kind) == "flood") std::this_thread::sleep_for(400ms);
     ws.Text(R"({"type":"ping","id":"after"})");
     const auto pong = ws.NextReply();
     ASSERT_TRUE(pong);
