@@ -14,29 +14,23 @@ Cia402Node::Cia402Node(std::uint8_t node_id, const WheelScale& scale, const Node
   AddSdo(0x1017, 0x00, settings.heartbeat_producer_ms, 2);
   AddSdo(0x1016, 0x01, (static_cast<std::uint32_t>(settings.controller_node_id) << 16) | settings.consumer_timeout_ms, 4);
   AddSdo(0x6007, 0x00, 3, 2);  // abort connection option: quick stop
-  // RPDO1: controlword + target velocity, synchronous.
-  AddSdo(0x1400, 0x01, 0x80000000U | (cia402::kRpdo1Base + n), 4);
-  AddSdo(0x1600, 0x00, 0, 1);
-  AddSdo(0x1600, 0x01, 0x60400010, 4);
-  AddSdo(0x1600, 0x02, 0x60FF0020, 4);
-  AddSdo(0x1600, 0x00, 2, 1);
-  AddSdo(0x1400, 0x02, 1, 1);
-  AddSdo(0x1400, 0x01, cia402::kRpdo1Base + n, 4);
-  // TPDO1: statusword + velocity actual, every SYNC.
-  AddSdo(0x1800, 0x01, 0x80000000U | (cia402::kTpdo1Base + n), 4);
-  AddSdo(0x1A00, 0x00, 0, 1);
-  AddSdo(0x1A00, 0x01, 0x60410010, 4);
-  AddSdo(0x1A00, 0x02, 0x606C0020, 4);
-  AddSdo(0x1A00, 0x00, 2, 1);
-  AddSdo(0x1800, 0x02, 1, 1);
-  AddSdo(0x1800, 0x01, cia402::kTpdo1Base + n, 4);
-  // TPDO2: position actual, every SYNC.
-  AddSdo(0x1801, 0x01, 0x80000000U | (cia402::kTpdo2Base + n), 4);
-  AddSdo(0x1A01, 0x00, 0, 1);
-  AddSdo(0x1A01, 0x01, 0x60640020, 4);
-  AddSdo(0x1A01, 0x00, 1, 1);
-  AddSdo(0x1801, 0x02, 1, 1);
-  AddSdo(0x1801, 0x01, cia402::kTpdo2Base + n, 4);
+  MapPdo(0x1400, 0x1600, cia402::kRpdo1Base + n, {0x60400010, 0x60FF0020});  // RPDO1: controlword + target velocity
+  MapPdo(0x1800, 0x1A00, cia402::kTpdo1Base + n, {0x60410010, 0x606C0020});  // TPDO1: statusword + velocity actual
+  MapPdo(0x1801, 0x1A01, cia402::kTpdo2Base + n, {0x60640020});              // TPDO2: position actual
+}
+
+// CiA 301's order for (re)mapping a PDO: disable it (COB-ID bit 31), clear
+// its mapping, write the entries, set their count, make it synchronous (every
+// SYNC), then enable it on its COB-ID.
+void Cia402Node::MapPdo(std::uint16_t comm_index, std::uint16_t map_index, std::uint32_t cob_id,
+                        std::initializer_list<std::uint32_t> entries) {
+  AddSdo(comm_index, 0x01, 0x80000000U | cob_id, 4);
+  AddSdo(map_index, 0x00, 0, 1);
+  std::uint8_t sub = 0;
+  for (const std::uint32_t entry : entries) AddSdo(map_index, ++sub, entry, 4);
+  AddSdo(map_index, 0x00, sub, 1);
+  AddSdo(comm_index, 0x02, 1, 1);
+  AddSdo(comm_index, 0x01, cob_id, 4);
 }
 
 void Cia402Node::AddSdo(std::uint16_t index, std::uint8_t subindex, std::uint32_t value, std::uint8_t size) {

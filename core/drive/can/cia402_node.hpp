@@ -20,6 +20,7 @@
 #include "core/drive/can/cia402_protocol.hpp"
 
 #include <array>
+#include <initializer_list>
 
 namespace mecanumd::can {
 
@@ -61,6 +62,7 @@ class Cia402Node final : public CanNode {
 
  private:
   void AddSdo(std::uint16_t index, std::uint8_t subindex, std::uint32_t value, std::uint8_t size);
+  void MapPdo(std::uint16_t comm_index, std::uint16_t map_index, std::uint32_t cob_id, std::initializer_list<std::uint32_t> entries);
   [[nodiscard]] cia402::State402 state() const { return cia402::DecodeStatusword(statusword_); }
 
   Cia402NodeSettings settings_;
