@@ -62,6 +62,14 @@ FleetService::FleetService(const RobotConfig& config, ControlLoop& loop, Command
   } catch (const std::invalid_argument& e) {
     throw std::runtime_error(std::string("fleet.broker ") + e.what());
   }
+  // Whoever can publish on this robot's order topic can move it: say so when
+  // that is anyone on the network (no TLS, no credentials, not loopback).
+  const bool loopback = o.broker.host == "127.0.0.1" || o.broker.host == "localhost" || o.broker.host == "::1";
+  if (!loopback && !o.broker.tls && !config.fleet.username) {
+    spdlog::warn("fleet: broker {} without TLS or credentials: any host that reaches it can send this robot orders "
+                 "(use mqtts:// with a username and a broker ACL; docs/fleet.md, Security)",
+                 config.fleet.broker);
+  }
   o.client_id = config.fleet.client_id.empty() ? config.fleet.manufacturer + "-" + config.fleet.serial_number : config.fleet.client_id;
   o.username = config.fleet.username;
   o.password = std::move(password);
