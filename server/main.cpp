@@ -71,8 +71,9 @@ void RaiseOpenFilesLimit() {
 
 std::string HostForLog(const std::string& address) { return address.find(':') != std::string::npos ? "[" + address + "]" : address; }
 
-int Serve(const RobotConfig& config, const sigset_t& signals, const std::optional<std::string>& mqtt_password) {
-  ControlLoop loop(config, MakeDrive(config));
+int Serve(const RobotConfig& config, const sigset_t& signals, const std::optional<std::string>& mqtt_password,
+          can::CanSocket can_socket) {
+  ControlLoop loop(config, MakeDrive(config, std::move(can_socket)));
   loop.Start();
   const RealtimeReport realtime = loop.RunThread();
   if (!realtime.warning.empty()) spdlog::warn("real-time: {}", realtime.warning);
@@ -188,11 +189,22 @@ int main(int argc, char** argv) {
 
   RobotConfig config;
   std::optional<std::string> mqtt_password;
+  can::CanSocket can_socket;
   try {
     config = LoadConfigFile(options.config_path);
     const Environment env = ReadEnvironment();
     config = ApplyOptions(std::move(config), options, env);
     if (config.fleet.enabled) mqtt_password = FleetPassword(config.fleet, env);
+    if (options.can_fd) {
+      if (config.drive.kind != "socketcan") {
+        throw OptionsError("--can-fd: needs a socketcan drive, but /drive/kind is \"" + config.drive.kind + "\" in " + options.config_path);
+      }
+      try {
+        can_socket = can::CanSocket::Adopt(*options.can_fd);
+      } catch (const std::runtime_error& e) {
+        throw OptionsError(std::string("--can-fd: ") + e.what());
+      }
+    }
   } catch (const ConfigError& e) {
     std::fprintf(stderr, "mecanumd: %s\n", e.what());
     return 1;
@@ -206,7 +218,7 @@ int main(int argc, char** argv) {
 
   const sigset_t signals = BlockShutdownSignals();
   try {
-    return Serve(config, signals, mqtt_password);
+    return Serve(config, signals, mqtt_password, std::move(can_socket));
   } catch (const std::exception& e) {
     // Drive or loop start-up failed before anything was served.
     std::fprintf(stderr, "mecanumd: %s\n", e.what());

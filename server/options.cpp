@@ -99,7 +99,7 @@ std::string Usage() {
   return "usage: mecanumd [--config FILE] [--bind ADDR] [--port N] [--ws-port N] [--log-level LEVEL]\n"
          "                [--allowed-host NAME]... [--allowed-origin ORIGIN]... [--allow-remote-without-token]\n"
          "                [--fleet] [--mqtt-broker URL] [--mqtt-client-id ID] [--vda-interface NAME]\n"
-         "                [--vda-manufacturer NAME] [--vda-serial NAME] [--vda-map ID]\n"
+         "                [--vda-manufacturer NAME] [--vda-serial NAME] [--vda-map ID] [--can-fd N]\n"
          "\n"
          "  --config FILE     robot config (default config/paper_mecanum.json: simulated drive)\n"
          "  --bind ADDR       listen address for HTTP and WebSocket (default 127.0.0.1)\n"
@@ -120,6 +120,9 @@ std::string Usage() {
          "  --vda-interface NAME, --vda-manufacturer NAME, --vda-serial NAME\n"
          "                    topic levels {interface}/v2/{manufacturer}/{serial}/... (A-Z a-z 0-9 _ . : -)\n"
          "  --vda-map ID      the map the robot's odometry frame is (node mapId must match)\n"
+         "  --can-fd N        the socketcan drive uses the inherited descriptor N instead of opening\n"
+         "                    drive.socketcan.interface: a bound PF_CAN socket from a privileged\n"
+         "                    launcher, or a frame socketpair end (docs/socketcan.md)\n"
          "  --help, --version\n"
          "\n"
          "The API token is read from the environment variable MECANUMD_TOKEN, else from\n"
@@ -178,6 +181,15 @@ Options ParseOptions(const std::vector<std::string>& args) {
     else if (flag == "--vda-map") {
       o.vda_map = value();
       if (o.vda_map->empty() || o.vda_map->size() > 128) throw OptionsError(flag + ": must be 1 to 128 characters");
+    }
+    else if (flag == "--can-fd") {
+      const std::string v = value();
+      int fd = -1;
+      const auto [end, ec] = std::from_chars(v.data(), v.data() + v.size(), fd);
+      if (ec != std::errc{} || end != v.data() + v.size() || fd < 3) {
+        throw OptionsError(flag + ": must be an open descriptor number >= 3 (got \"" + v + "\")");
+      }
+      o.can_fd = fd;
     }
     else if (flag == "--help" || flag == "-h") { no_value(); o.help = true; }
     else if (flag == "--version") { no_value(); o.version = true; }

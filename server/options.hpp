@@ -54,6 +54,7 @@ struct Options {
   std::optional<std::string> vda_manufacturer;
   std::optional<std::string> vda_serial;
   std::optional<std::string> vda_map;
+  std::optional<int> can_fd;                  ///< --can-fd: an inherited, open CAN socket
   bool help{false};
   bool version{false};
 };

@@ -13,7 +13,7 @@ endfunction()
 set(MECANUMD_CONTRACT_LOG ${CMAKE_BINARY_DIR}/contract/rest_exchanges.jsonl)
 file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/contract)
 # Each area of the tree has its own tests folder mirroring it.
-set(MECANUMD_TEST_DIRS core/kinematics core/config core/motion core/loop core/drive core/fleet server/support server/edge server/http server/rest server/ws server/motion cli)
+set(MECANUMD_TEST_DIRS core/kinematics core/config core/motion core/loop core/drive core/fleet server/support server/edge server/http server/rest server/ws server/motion server/can cli)
 if(MECANUMD_BUILD_SYSTEM_TESTS)
   list(APPEND MECANUMD_TEST_DIRS web contract fleet deploy)
 endif()

@@ -119,6 +119,18 @@ std::string SocketCanDrive::Describe(std::size_t i) const {
   return s;
 }
 
+std::size_t SocketCanDrive::FirstNotIn(can::NodePhase phase) const {
+  // A faulted node is the cause (start-up stops at the first fault); the
+  // others may just not have finished yet.
+  for (std::size_t i = 0; i < wheel_count_; ++i) {
+    if (nodes_[i]->phase() == NodePhase::kFault) return i;
+  }
+  for (std::size_t i = 0; i < wheel_count_; ++i) {
+    if (nodes_[i]->phase() != phase) return i;
+  }
+  return 0;
+}
+
 std::string SocketCanDrive::FaultSummary() const {
   for (std::size_t i = 0; i < wheel_count_; ++i) {
     if (nodes_[i]->fault() != NodeFault::kNone) return Describe(i);
@@ -148,12 +160,8 @@ void SocketCanDrive::Configure() {
     lifecycle_.store(DriveLifecycle::kInactive, std::memory_order_release);
     return;
   }
-  for (std::size_t i = 0; i < wheel_count_; ++i) {
-    if (nodes_[i]->phase() != NodePhase::kDisabled) {
-      throw std::runtime_error("SocketCAN (" + settings_.interface + "): " + Describe(i) + "; not configured within " +
-                               std::to_string(settings_.startup_timeout_s) + " s");
-    }
-  }
+  throw std::runtime_error("SocketCAN (" + settings_.interface + "): " + Describe(FirstNotIn(NodePhase::kDisabled)) +
+                           "; not configured within " + std::to_string(settings_.startup_timeout_s) + " s");
 }
 
 void SocketCanDrive::Activate() {
@@ -167,10 +175,7 @@ void SocketCanDrive::Activate() {
     lifecycle_.store(DriveLifecycle::kActive, std::memory_order_release);
     return;
   }
-  std::string message;
-  for (std::size_t i = 0; i < wheel_count_ && message.empty(); ++i) {
-    if (nodes_[i]->phase() != NodePhase::kEnabled) message = Describe(i);
-  }
+  const std::string message = Describe(FirstNotIn(NodePhase::kEnabled));
   // Leave nothing powered: disable the drives that did come up.
   const double t = OffLoopNow();
   for (std::size_t i = 0; i < wheel_count_; ++i) {

@@ -106,6 +106,8 @@ class SocketCanDrive final : public Drive {
   bool RunOffLoopUntil(const std::function<bool()>& done, double timeout_s, bool stop_on_fault);
   [[nodiscard]] std::string Describe(std::size_t wheel) const;
   [[nodiscard]] bool AllIn(can::NodePhase phase) const;
+  /// The wheel start-up names when it fails: the first faulted, else the first not in `phase`.
+  [[nodiscard]] std::size_t FirstNotIn(can::NodePhase phase) const;
   [[nodiscard]] bool AnyFault() const;
 
   SocketCanSettings settings_;

@@ -8,7 +8,9 @@
 //
 // Asserts: HandleText never throws; every reply is valid JSON, an object with
 // a string "type" among the protocol's; an error reply has a code and a
-// message and echoes a valid id; a message with no reply was a success; with
+// message and echoes a valid id; any other reply echoes the message's id (null
+// when it had none; ping, plan and motion are always answered, an ack only to
+// a message with an id); a message with no reply was a success; with
 // the budget spent only "stop" and "estop" are executed, everything else is
 // "rate_limited"; an answered e-stop is latched.
 
@@ -54,13 +56,14 @@ void HandleRecord(Rig& rig, const ws::Protocol& protocol, std::string_view recor
   if (!out.reply) {
     // Silence only for a success without an id (subscribe, motion, stop, ...).
     FUZZ_CHECK(msg.is_object() && (!msg.contains("id") || msg["id"].is_null()), "no reply to a message with an id or an invalid one");
-    FUZZ_CHECK(type != "ping", "no pong");
+    FUZZ_CHECK(type != "ping" && type != "plan" && type != "motion", "no reply to " + type);
     FUZZ_CHECK(within_budget || type == "stop" || type == "estop", "over budget but executed: " + type);
   } else {
     const json reply = json::parse(*out.reply, nullptr, /*allow_exceptions=*/false);
     FUZZ_CHECK(!reply.is_discarded() && reply.is_object(), "reply is not a JSON object: " + *out.reply);
     FUZZ_CHECK(reply.contains("type") && reply["type"].is_string(), "reply without a type: " + *out.reply);
-    static const std::set<std::string> kTypes{"ack", "pong", "error"};
+    // ping, plan and motion are always answered (with id null when the message had none).
+    static const std::set<std::string> kTypes{"ack", "pong", "plan", "motion", "error"};
     const std::string reply_type = reply["type"].get<std::string>();
     FUZZ_CHECK(kTypes.count(reply_type) == 1, "reply type " + reply_type);
     FUZZ_CHECK(reply.contains("id"), "reply without an id: " + *out.reply);
@@ -71,8 +74,10 @@ void HandleRecord(Rig& rig, const ws::Protocol& protocol, std::string_view recor
       FUZZ_CHECK(out.subscription == ws::SubscriptionChange::kNone && !out.motion_accepted, "an error reply with effects");
     } else {
       FUZZ_CHECK(within_budget || type == "stop" || type == "estop", "over budget but acknowledged: " + type);
-      FUZZ_CHECK(msg.is_object() && msg.contains("id") && reply["id"] == msg["id"], "ack id differs from the message's: " + *out.reply);
-      if (reply_type == "pong") FUZZ_CHECK(type == "ping", "pong for " + type);
+      const json sent_id = msg.is_object() ? msg.value("id", json(nullptr)) : json(nullptr);
+      FUZZ_CHECK(msg.is_object() && reply["id"] == sent_id, "reply id differs from the message's: " + *out.reply);
+      if (reply_type == "ack") FUZZ_CHECK(!sent_id.is_null(), "ack to a message without an id: " + *out.reply);
+      if (reply_type != "ack") FUZZ_CHECK(type == reply_type || (reply_type == "pong" && type == "ping"), reply_type + " for " + type);
     }
     if (!within_budget && type != "stop" && type != "estop") {
       FUZZ_CHECK(reply_type == "error", "over budget but not refused: " + type);

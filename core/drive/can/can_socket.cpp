@@ -91,6 +91,35 @@ CanSocket CanSocket::OpenInterface(const std::string& interface) {
   return sock;
 }
 
+CanSocket CanSocket::Adopt(int fd) {
+  const std::string what = "CAN descriptor " + std::to_string(fd);
+  if (fd < 0) throw std::runtime_error(what + ": must be a descriptor number >= 0");
+  if (::fcntl(fd, F_GETFD) < 0) {
+    const int e = errno;
+    throw std::runtime_error(what + ": not open in this process: " + Errno(e) + " (the launcher must pass it without close-on-exec)");
+  }
+  int domain = -1;
+  int type = -1;
+  socklen_t len = sizeof domain;
+  if (::getsockopt(fd, SOL_SOCKET, SO_DOMAIN, &domain, &len) != 0) {
+    const int e = errno;
+    throw std::runtime_error(what + ": not a socket: " + Errno(e));
+  }
+  len = sizeof type;
+  if (::getsockopt(fd, SOL_SOCKET, SO_TYPE, &type, &len) != 0) {
+    const int e = errno;
+    throw std::runtime_error(what + ": SO_TYPE failed: " + Errno(e));
+  }
+  const bool can_raw = domain == PF_CAN && type == SOCK_RAW;
+  const bool frame_pair = domain == AF_UNIX && type == SOCK_SEQPACKET;
+  if (!can_raw && !frame_pair) {
+    throw std::runtime_error(what + ": must be a bound PF_CAN SOCK_RAW socket or an AF_UNIX SOCK_SEQPACKET frame socket (got domain " +
+                             std::to_string(domain) + ", type " + std::to_string(type) + ")");
+  }
+  (void)::fcntl(fd, F_SETFD, FD_CLOEXEC);
+  return CanSocket(fd);
+}
+
 std::pair<CanSocket, CanSocket> CanSocket::Pair() {
   int fds[2] = {-1, -1};
   if (::socketpair(AF_UNIX, SOCK_SEQPACKET | SOCK_CLOEXEC, 0, fds) != 0) {

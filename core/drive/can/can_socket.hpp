@@ -43,6 +43,12 @@ class CanSocket {
   /// A connected pair of frame sockets (socketpair AF_UNIX SOCK_SEQPACKET),
   /// both non-blocking. Throws std::runtime_error. Not RT.
   static std::pair<CanSocket, CanSocket> Pair();
+  /// Takes over an inherited descriptor (mecanumd --can-fd): a bound
+  /// PF_CAN/SOCK_RAW socket that a privileged launcher opened, or a frame
+  /// socketpair end (AF_UNIX SOCK_SEQPACKET, as the end-to-end tests pass).
+  /// Refuses anything else, naming the descriptor and what it is; sets
+  /// close-on-exec. Throws std::runtime_error. Not RT.
+  static CanSocket Adopt(int fd);
 
   /// RT-safe: one non-blocking write of one frame.
   [[nodiscard]] SendResult TrySend(const Frame& frame) const;

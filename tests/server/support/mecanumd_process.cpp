@@ -39,7 +39,8 @@ std::string ReadFile(const std::string& path) {
 }
 
 // fork + exec with stdout and stderr to `log_path`.
-int Spawn(const std::vector<std::string>& args, const std::map<std::string, std::string>& env, const std::string& log_path) {
+int Spawn(const std::vector<std::string>& args, const std::map<std::string, std::string>& env, const std::string& log_path,
+          const std::vector<int>& inherit_fds = {}) {
   std::vector<std::string> argv_storage{BinaryPath()};
   argv_storage.insert(argv_storage.end(), args.begin(), args.end());
   const pid_t pid = fork();
@@ -52,6 +53,10 @@ int Spawn(const std::vector<std::string>& args, const std::map<std::string, std:
       close(fd);
     }
     if (chdir(SourceDir().c_str()) != 0) _exit(127);
+    // The parent's descriptors are close-on-exec; these stay open in mecanumd.
+    for (const int inherited : inherit_fds) {
+      if (fcntl(inherited, F_SETFD, 0) != 0) _exit(127);
+    }
     for (const auto& [k, v] : env) setenv(k.c_str(), v.c_str(), 1);
     std::vector<char*> argv;
     for (auto& a : argv_storage) argv.push_back(a.data());
@@ -263,7 +268,7 @@ MecanumdProcess::MecanumdProcess(ProcessOptions options) {
   }
   if (options.free_ports) args.insert(args.end(), {"--port", "0", "--ws-port", "0"});
   args.insert(args.end(), options.extra_args.begin(), options.extra_args.end());
-  pid_ = Spawn(args, options.env, log_path_);
+  pid_ = Spawn(args, options.env, log_path_, options.inherit_fds);
 
   static const std::regex kListening(R"(listening http=\S+:(\d+) ws=\S+:(\d+))");
   const auto deadline = std::chrono::steady_clock::now() + kStartTimeout;
@@ -324,9 +329,9 @@ httplib::Client MecanumdProcess::Client() const {
 std::string MecanumdProcess::Output() const { return ReadFile(log_path_); }
 
 RunResult RunToExit(const std::vector<std::string>& args, const std::map<std::string, std::string>& env,
-                    std::chrono::milliseconds timeout) {
+                    std::chrono::milliseconds timeout, const std::vector<int>& inherit_fds) {
   const std::string log = MakeTempDir() + "/run.log";
-  const int pid = Spawn(args, env, log);
+  const int pid = Spawn(args, env, log, inherit_fds);
   RunResult r;
   r.exit_code = WaitExit(pid, timeout);
   r.output = ReadFile(log);

@@ -31,6 +31,7 @@ struct ProcessOptions {
   std::vector<std::string> extra_args{};   ///< after --config and the port flags
   std::map<std::string, std::string> env{};
   bool free_ports{true};                 ///< pass --port 0 --ws-port 0
+  std::vector<int> inherit_fds{};        ///< descriptors mecanumd inherits (e.g. --can-fd N)
 
   ProcessOptions& WithConfig(nlohmann::json c) { config = std::move(c); return *this; }
   ProcessOptions& WithArgs(std::vector<std::string> a) { extra_args = std::move(a); return *this; }
@@ -75,7 +76,7 @@ struct RunResult {
 };
 /// Runs mecanumd with `args` (and `env` added) and waits up to `timeout` for it to exit.
 RunResult RunToExit(const std::vector<std::string>& args, const std::map<std::string, std::string>& env = {},
-                    std::chrono::milliseconds timeout = std::chrono::milliseconds(5000));
+                    std::chrono::milliseconds timeout = std::chrono::milliseconds(5000), const std::vector<int>& inherit_fds = {});
 
 /// A reply parsed as JSON (null if the body is not JSON).
 struct JsonReply {
