@@ -67,6 +67,11 @@ struct Command {
   PlanKind plan_kind{PlanKind::kGoto};
   /// kTwist, kWheels: replace a running plan (otherwise refused while one runs).
   bool preempt{false};
+  /// CLOCK_MONOTONIC (ns) when the command was submitted (ControlLoop::TrySubmit
+  /// stamps it when 0): the server's receipt, so a command's watchdog time
+  /// counts from there, not from when the loop got round to it (a loop stalled
+  /// by SIGSTOP or starved must not obey a twist that is stale by then).
+  std::int64_t submitted_ns{0};
 };
 
 }  // namespace mecanumd

@@ -92,6 +92,8 @@ struct ControlLoop::Impl {
   double compute_us_last{0.0};
   double compute_us_max{0.0};
   double step_time_s{0.0};
+  /// The loop thread's time origin (CLOCK_MONOTONIC ns); 0 while stepped.
+  std::int64_t clock_origin_ns{0};
   double shutdown_started_s{-1.0};
 
   // The e-stop latch, outside the queue (see RequestEStop): the requested
@@ -135,7 +137,11 @@ void ControlLoop::Impl::RunCycle(double time_s, double dt_s, std::int64_t latenc
   // producers cannot keep the loop here.
   Command command;
   for (std::size_t n = 0; n < kCommandQueueCapacity && commands.TryPop(command); ++n) {
-    controller.Handle(command, time_s);
+    // On the real clock a command's age counts from its submission; stepped
+    // (tests, benchmarks) loop time is not the monotonic clock, so from now.
+    const double received_s =
+        clock_origin_ns > 0 && command.submitted_ns > 0 ? static_cast<double>(command.submitted_ns - clock_origin_ns) * 1e-9 : time_s;
+    controller.Handle(command, time_s, std::clamp(received_s, 0.0, time_s));
   }
 
   controller.Cycle(time_s, dt_s, scratch);
@@ -169,6 +175,7 @@ void ControlLoop::Impl::ThreadMain() {
 
   const auto period_ns = static_cast<std::int64_t>(static_cast<double>(kNsPerS) / settings.rate_hz);
   const std::int64_t origin_ns = MonotonicNs();
+  clock_origin_ns = origin_ns;
   std::int64_t deadline_ns = origin_ns + period_ns;
   std::int64_t previous_wake_ns = origin_ns;
   for (;;) {
@@ -225,7 +232,9 @@ bool ControlLoop::TrySubmit(const Command& command) {
     RequestEStopClear();
     return true;
   }
-  return impl_->commands.TryPush(command);
+  Command stamped = command;
+  if (stamped.submitted_ns == 0) stamped.submitted_ns = MonotonicNs();
+  return impl_->commands.TryPush(stamped);
 }
 
 void ControlLoop::RequestEStop() {

@@ -4,6 +4,7 @@
 #include "core/loop/accel_limit.hpp"
 #include "core/motion/trajectory.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace mecanumd {
@@ -97,11 +98,11 @@ bool Controller::ValidLimits(const LiveLimits& limits) const {
          std::isfinite(m.estop_decel_rad_s2) && m.watchdog_s > 0.0 && std::isfinite(m.watchdog_s);
 }
 
-void Controller::AcceptMotion(const Command& command, double time_s) {
+void Controller::AcceptMotion(const Command& command, double time_s, double received_s) {
   Motion motion;
   motion.frame = command.frame;
   motion.source = command.source;
-  motion.received_s = time_s;
+  motion.received_s = received_s;
   if (command.kind == CommandKind::kTwist) {
     for (double v : command.twist) {
       if (!std::isfinite(v)) return Reject(command, time_s);
@@ -144,14 +145,16 @@ void Controller::AcceptPlan(const Command& command, double time_s) {
   Emit(LoopEventKind::kPlanStarted, time_s, -1, DriveFault::kNone, static_cast<double>(command.plan_id));
 }
 
-void Controller::Handle(const Command& command, double time_s) {
+void Controller::Handle(const Command& command, double time_s, double received_s) {
   switch (command.kind) {
     case CommandKind::kTwist:
     case CommandKind::kWheels:
       if (estop_ || fault_ || shutdown_) return Reject(command, time_s);
+      // Stale on arrival (the loop was stalled): its watchdog time is over.
+      if (time_s - received_s >= limits_.motion.watchdog_s) return Reject(command, time_s);
       // A plan needs no re-sending; a stream of twists must not override it by accident.
       if (plan_.active() && !command.preempt) return Reject(command, time_s);
-      AcceptMotion(command, time_s);
+      AcceptMotion(command, time_s, std::min(received_s, time_s));
       if (motion_ && motion_->kind != ActiveCommand::kPlan) EndPlan(PlanState::kCancelled, Reason::kPlanPreempted, time_s);
       return;
     case CommandKind::kPlan:

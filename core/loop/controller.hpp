@@ -32,7 +32,11 @@ class Controller {
 
   /// Applies one command at loop time `time_s` (commands are handled in
   /// queue order before the cycle). RT-safe.
-  void Handle(const Command& command, double time_s);
+  void Handle(const Command& command, double time_s) { Handle(command, time_s, time_s); }
+  /// `received_s`: when the command reached the controller's owner, in loop
+  /// time (<= time_s); a twist or wheels command already older than the
+  /// watchdog is refused (counted as rejected), not obeyed.
+  void Handle(const Command& command, double time_s, double received_s);
 
   /// One cycle at loop time `time_s` covering the period `dt_s` (> 0), in
   /// the order read -> update -> write: Read, fault check (and a pending
@@ -80,7 +84,7 @@ class Controller {
     double received_s{0.0};
   };
 
-  void AcceptMotion(const Command& command, double time_s);
+  void AcceptMotion(const Command& command, double time_s, double received_s);
   void Reject(const Command& command, double time_s);
   [[nodiscard]] bool ValidLimits(const LiveLimits& limits) const;
   void LatchFault(const DriveFeedback& feedback, double time_s);

@@ -2,6 +2,7 @@
 // many writer threads submitting commands, readers reading telemetry, one
 // event consumer. Built and run under ThreadSanitizer by the tsan preset.
 
+#include "core/drive/sim_drive.hpp"
 #include "loop_test_support.hpp"
 
 #include <gtest/gtest.h>
@@ -68,6 +69,76 @@ TEST(ControlLoopThread, RunsAtTheConfiguredRateAndFollowsATwist) {
   const Telemetry last = loop.ReadTelemetry();
   EXPECT_EQ(last.reason, Reason::kShutdown);
   for (std::size_t i = 0; i < last.wheel_count; ++i) EXPECT_EQ(last.wheels[i].command_rad_s, 0.0);
+}
+
+// The simulated drive whose Read can be held (test side), as if the loop
+// thread were stopped (SIGSTOP, a stalled bus, starvation): the loop takes
+// no command until it is released.
+class StallableDrive final : public Drive {
+ public:
+  StallableDrive(const SimDriveSettings& settings, std::size_t wheels) : inner_(settings, wheels) {}
+  [[nodiscard]] std::string_view kind() const override { return "sim"; }
+  void Configure() override { inner_.Configure(); }
+  void Activate() override { inner_.Activate(); }
+  void BeginActivate() override { inner_.BeginActivate(); }
+  [[nodiscard]] DriveLifecycle lifecycle() const override { return inner_.lifecycle(); }
+  DriveStatus Write(const WheelVector& command_rad_s, double time_s, double period_s) override {
+    for (Eigen::Index i = 0; i < command_rad_s.size(); ++i) {
+      if (command_rad_s[i] != 0.0) moved.store(true);
+    }
+    return inner_.Write(command_rad_s, time_s, period_s);
+  }
+  DriveStatus Read(DriveFeedback& feedback, double time_s, double period_s) override {
+    while (hold.load()) {
+      held.store(true);
+      std::this_thread::sleep_for(1ms);  // test double: the "stalled" loop
+    }
+    return inner_.Read(feedback, time_s, period_s);
+  }
+  bool ClearFaults() override { return inner_.ClearFaults(); }
+  bool Deactivate(std::chrono::milliseconds timeout) override { return inner_.Deactivate(timeout); }
+  std::atomic<bool> hold{false};
+  std::atomic<bool> held{false};
+  std::atomic<bool> moved{false};
+
+ private:
+  SimDrive inner_;
+};
+
+// A twist submitted while the loop is stalled counts its watchdog time from
+// its submission: stalled past the watchdog (0.5 s), it is refused, never
+// obeyed; stalled briefly, it is obeyed.
+TEST(ControlLoopThread, ACommandStaleByTheTimeTheLoopTakesItIsNotObeyed) {
+  for (const auto stall : {900ms, 100ms}) {
+    const RobotConfig config = PaperConfig();
+    auto drive = std::make_unique<StallableDrive>(config.drive.sim, config.wheels.size());
+    StallableDrive* d = drive.get();
+    ControlLoop loop(config, std::move(drive));
+    loop.Start();
+    (void)loop.RunThread();
+    d->hold.store(true);
+    const auto deadline = std::chrono::steady_clock::now() + 5s;
+    while (!d->held.load() && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(1ms);
+    ASSERT_TRUE(d->held.load());
+    const std::uint64_t rejected_before = loop.ReadTelemetry().rejected_commands;
+    ASSERT_TRUE(loop.TrySubmit(TwistCommand(0.5, 0.0, 0.0)));
+    std::this_thread::sleep_for(stall);
+    d->hold.store(false);
+    std::this_thread::sleep_for(100ms);
+    const Telemetry t = loop.ReadTelemetry();
+    if (stall > config.limits.watchdog_s * 1s) {
+      EXPECT_FALSE(d->moved.load()) << "a twist stale on arrival moved the wheels";
+      EXPECT_EQ(t.rejected_commands, rejected_before + 1);
+      EXPECT_NE(t.mode, Mode::kMoving);
+    } else {
+      EXPECT_TRUE(d->moved.load()) << "a fresh twist was not obeyed";
+      EXPECT_EQ(t.mode, Mode::kMoving);
+      EXPECT_EQ(t.rejected_commands, rejected_before);
+      // Its age counts from the submission, stall included.
+      EXPECT_GE(t.command_age_s, 0.1 + 0.05);
+    }
+    EXPECT_TRUE(loop.Shutdown());
+  }
 }
 
 TEST(ControlLoopThread, ShutdownWithoutRunningOnlyStopsTheDrive) {
