@@ -1,10 +1,9 @@
 # The two commands of the README, and a few for developers.
 #   make run    build and start the controller on the simulated drive
 #   make test   build and run every test: the dev build's suites, the concurrency tests
-#               under TSan (test-tsan: loop, WebSocket server, command service), then each
-#               fuzz target for 30 s (FUZZ_SECONDS=3600 make test-fuzz for the long run).
-#               make test-asan runs the unit and integration suites under ASan+UBSan; it is
-#               not yet part of make test (see docs/reliability.md, Sanitizers).
+#               under TSan (test-tsan: loop, WebSocket server, command service), the unit and
+#               integration suites under ASan+UBSan (test-asan), then each fuzz target for
+#               30 s (FUZZ_SECONDS=3600 make test-fuzz for the long run).
 CONFIG ?= config/paper_mecanum.json
 JOBS ?= $(shell nproc)
 
@@ -24,7 +23,7 @@ release: deps
 run: build
 	./build/dev/server/mecanumd --config $(CONFIG)
 
-test: test-dev test-tsan test-fuzz
+test: test-dev test-tsan test-asan test-fuzz
 
 test-dev: build
 	ctest --preset dev -j $(JOBS)

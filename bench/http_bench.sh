@@ -44,15 +44,8 @@ cleanup() {
   rm -rf "${work}"
 }
 trap cleanup EXIT
-
-wait_port() {  # LOGFILE -> prints the port of "listening http=HOST:PORT"
-  local i
-  for i in $(seq 1 200); do
-    if grep -q 'listening http=' "$1"; then grep -o 'listening http=[^ ]*' "$1" | head -1 | sed 's/.*://'; return; fi
-    sleep 0.05
-  done
-  echo "no listening line in $1" >&2; cat "$1" >&2; exit 1
-}
+# shellcheck source=bench/bench_lib.sh
+source "${root}/bench/bench_lib.sh"
 
 cd "${root}"
 "${build}/server/mecanumd" --config config/paper_mecanum.json --port 0 --ws-port 0 --log-level warn >"${work}/mecanumd.log" 2>&1 &
@@ -110,8 +103,7 @@ cyc_pid=$!
 : >"${work}/loop_p99.txt"
 for _ in $(seq 1 "${load_s}"); do
   sleep 1
-  # (curl's output has no final newline, so the value is echoed on a line of its own)
-  v=$(curl -s "${m_url}" | sed -n 's/.*"latency_us":{\([^}]*\)}.*/\1/p' | sed -n 's/.*"p99":\([0-9.e+-]*\).*/\1/p')
+  v=$(loop_p99_us "${m_url}")
   echo "$v" >>"${work}/loop_p99.txt"
 done
 wait "${cyc_pid}"
@@ -125,11 +117,7 @@ loop_p99_hist=$(paste -d' ' "${work}/hist_before.txt" "${work}/hist_after.txt" |
 loop_p99=$(grep . "${work}/loop_p99.txt" | sort -n | awk '{ v[NR] = $1 } END { printf "%.0f", v[int((NR + 1) / 2)] }')
 loop_samples=$(grep -c . "${work}/loop_p99.txt")
 loop_p99_max=$(sort -n "${work}/loop_p99.txt" | tail -1 | awk '{ printf "%.0f", $1 }')
-cyc_p99=$(awk '
-  /^# Histogram Overflows:/ { over += $4; next } /^#/ { next }
-  NF == 2 { h[$1 + 0] += $2; n += $2 }
-  END { n += over; r = int(0.99 * n); if (r < 0.99 * n) r++; s = 0
-        for (v = 0; v <= 20000; v++) { if (!(v in h)) continue; s += h[v]; if (s >= r) { print v; exit } } print 20000 }' "${work}/cyclic.txt")
+cyc_p99=$(cyclic_p99_us "${work}/cyclic.txt")
 cyc_max=$(awk '/^# Max Latencies:/ { print $4 + 0 }' "${work}/cyclic.txt")
 
 echo

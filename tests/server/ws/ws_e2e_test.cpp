@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <fstream>
 #include <iostream>
 #include <regex>
@@ -21,8 +22,8 @@ using nlohmann::json;
 
 class WsEndToEnd : public ::testing::Test {
  protected:
-  void Launch(json config) {
-    process_ = std::make_unique<server_test::MecanumdProcess>(server_test::ProcessOptions{}.WithConfig(std::move(config)));
+  void Launch(json config, server_test::ProcessOptions options = {}) {
+    process_ = std::make_unique<server_test::MecanumdProcess>(options.WithConfig(std::move(config)));
     http_ = std::make_unique<httplib::Client>("127.0.0.1", process_->port());
     http_->set_read_timeout(2, 0);
   }
@@ -112,7 +113,15 @@ TEST_F(WsEndToEnd, TwistMovesTheRobotAndClosingTheConnectionStopsIt) {
 TEST_F(WsEndToEnd, ClientsThatNeverReadAreClosedAndMemoryStaysBounded) {
   json config = server_test::DefaultConfig();
   config["websocket"] = {{"backlog_close_s", 1.0}, {"max_clients", 16}};
-  Launch(config);
+  server_test::ProcessOptions options;
+#if defined(__SANITIZE_ADDRESS__)
+  // ASan keeps freed memory resident (its quarantine, 256 MiB by default), so
+  // RSS would measure ASan; without the quarantine (and its fake stacks for
+  // use-after-return) it measures the server.
+  const char* asan = std::getenv("ASAN_OPTIONS");
+  options.WithEnv("ASAN_OPTIONS", std::string(asan != nullptr ? asan : "") + ":quarantine_size_mb=0:thread_local_quarantine_size_kb=0:detect_stack_use_after_return=0");
+#endif
+  Launch(config, options);
   auto healthy = Connect();
   healthy->Send(R"({"type":"subscribe","rate_hz":50})");
   // Baseline: the loop's overruns over 3 s with only the healthy client (the
