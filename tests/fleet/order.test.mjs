@@ -25,7 +25,9 @@ after(async () => {
 
 async function robot(extra = {}) {
   const serial = `t${process.pid}_${serialCounter++}`;
-  const m = await startRobot({ serial, brokerUrl: extra.brokerUrl || broker.url, fleet: extra.fleet });
+  // One robot drives at a time here: its loop runs SCHED_FIFO (where allowed), as on a robot,
+  // so a busy machine (the browser suites beside it) cannot hold it off a planned path.
+  const m = await startRobot({ serial, brokerUrl: extra.brokerUrl || broker.url, realtime: true, fleet: extra.fleet });
   robots.push(m);
   m.serial = serial;
   await master.waitFor(serial, "connection", (b) => b.connectionState === "ONLINE", 10000, "ONLINE");
@@ -33,6 +35,8 @@ async function robot(extra = {}) {
   return m;
 }
 
+// What the loop saw (realtime, overruns, latency) and the plan's end, for a failure message.
+const loopAndPlan = (r) => r.state().then((s) => ({ loop: s?.loop, plan: s?.plan }), (e) => String(e));
 const states = (serial) => master.of(serial, "state").map((m) => m.body);
 const lastState = (serial) => master.last(serial, "state")?.body;
 const hasError = (s, type) => s.errors.some((e) => e.errorType === type);
@@ -130,7 +134,8 @@ describe("VDA 5050 over MQTT", () => {
     assert.ok(["A", "B"].includes(updated.lastNodeId));
     assert.ok(updated.nodeStates.every((n) => n.released));
     assert.deepEqual(ids(updated.nodeStates, "nodeId").slice(-2), ["C", "D"]);
-    const end = await master.waitFor(r.serial, "state", (b) => b.orderId === "ou" && b.lastNodeId === "D" && !b.driving, 20000, "D reached");
+    const end = await master.waitFor(r.serial, "state", (b) => b.orderId === "ou" && b.lastNodeId === "D" && !b.driving, 20000, "D reached")
+      .catch(async (e) => { throw new Error(`${e.message}\nthe robot's loop and plan: ${JSON.stringify(await loopAndPlan(r))}`); });
     assert.equal(end.lastNodeSequenceId, 6);
     // The order was never dropped between the update and the end.
     const during = states(r.serial).filter((b) => b.orderId === "ou" && b.orderUpdateId === 1);

@@ -116,10 +116,16 @@ export function schemaErrors(topic, message) {
 }
 
 // ---- robots ----
-/** A mecanumd on the sim drive at `rateHz`, with VDA 5050 on `brokerUrl` as serial `serial`. */
-export function robotConfig({ serial, brokerUrl, rateHz = 200, fleet = {} }) {
+/**
+ * A mecanumd on the sim drive at `rateHz`, with VDA 5050 on `brokerUrl` as serial `serial`.
+ * realtime: SCHED_FIFO for the loop (where the process may have it; otherwise the loop warns
+ * and runs as a normal thread). Off by default, for the suites that run many robots at once;
+ * a suite that drives one robot at a time asks for it, as a robot runs: a normal-priority loop
+ * beside a browser on two cores can be held off its cycles long enough to leave the path.
+ */
+export function robotConfig({ serial, brokerUrl, rateHz = 200, realtime = false, fleet = {} }) {
   const config = defaultConfig();
-  config.loop = { rate_hz: rateHz, realtime: { enabled: false, priority: 80, cpu: null } };
+  config.loop = { rate_hz: rateHz, realtime: { enabled: realtime, priority: 80, cpu: null } };
   config.fleet = {
     enabled: true, broker: brokerUrl, interface_name: INTERFACE, manufacturer: MANUFACTURER, serial_number: serial, map_id: MAP,
     visualization_hz: 2, keepalive_s: 5, reconnect_min_s: 1, reconnect_max_s: 2, local_hold_s: 1.0, height_m: 0.3, ...fleet,
