@@ -33,3 +33,14 @@ median() { grep . | sort -n | awk '{ v[NR] = $1 } END { if (NR == 0) print "nan"
 
 # nanosleep_flag: cyclictest's -n where this version still takes it.
 nanosleep_flag() { if cyclictest --help 2>&1 | grep -q -- '--nanosleep'; then echo "-n"; fi; }
+
+# cyclic_window_p99s FILE -> from a cyclictest -v run at 1 kHz (lines "thread: loop: latency"),
+# the p99 (us) of each 1 s window (1000 samples), one per line: comparable with the
+# loop's own 1 s windows (GET /api/v1/state loop.latency_us.p99).
+cyclic_window_p99s() {
+  awk '$1 == "0:" && NF == 3 { print int($2 / 1000), $3 + 0 }' "$1" | sort -k1,1n -k2,2n | awk '
+    function emit() { if (m >= 500) { r = int(0.99 * m); if (r < 0.99 * m) r++; print a[r] } }  # a partial last window is left out
+    $1 != w { if (NR > 1) emit(); w = $1; m = 0 }
+    { a[++m] = $2 }
+    END { if (NR > 0) emit() }'
+}

@@ -8,8 +8,9 @@
 #   POST /api/v1/cmd/twist (4 connections each), 50 WebSocket clients
 #   subscribed at 50 Hz (bench/ws_bench) and cyclictest (-p80 -i1000, the
 #   loop's own priority and period) beside them. Prints requests, errors
-#   (non-2xx, socket errors, closed WebSockets), the loop's wake-up p99 (median
-#   of its 1 s windows) against cyclictest's p99 under the same load, and the
+#   (non-2xx, socket errors, closed WebSockets), the loop's wake-up p99 against
+#   cyclictest's under the same load (the median over 1 s windows of each:
+#   the loop's from GET /api/v1/state, cyclictest's from its -v samples), and the
 #   server's RSS after a 10 s warm-up and at the end. Exits 1 on any error,
 #   a ratio above 1.2 or RSS growth of 1 MiB or more.
 # soak: the same kinds of load at a lower, steady rate (wrk -c1 on each
@@ -56,7 +57,9 @@ cleanup() {
 trap cleanup EXIT
 
 cd "${root}"
-"${mecanumd}" --config config/paper_mecanum.json --port 0 --ws-port 0 --log-level warn >"${work}/mecanumd.log" 2>&1 &
+# The preset with room for 50 WebSocket clients (websocket.max_clients, default 32).
+sed '0,/{/s//{"websocket": {"max_clients": 64},/' config/paper_mecanum.json >"${work}/config.json"
+"${mecanumd}" --config "${work}/config.json" --port 0 --ws-port 0 --log-level warn >"${work}/mecanumd.log" 2>&1 &
 mpid=$!
 pids+=("${mpid}")
 port=$(wait_port "${work}/mecanumd.log")
@@ -96,7 +99,8 @@ if [[ "${mode}" == load ]]; then
   "${ws_bench}" --ws-port "${ws_port}" --http-port "${port}" --pid "${mpid}" --clients 50 --rate 50 \
     --seconds "$((seconds - 2))" --warmup 1 >"${work}/ws.txt" &
   w3=$!
-  cyclictest -m $(nanosleep_flag) -q -p80 -i1000 -D "$((seconds - 2))" -h 20000 >"${work}/cyclic.txt" &
+  # -v: every sample, so its p99 is taken over the same 1 s windows as the loop's.
+  cyclictest -m $(nanosleep_flag) -p80 -i1000 -D "$((seconds - 2))" -v >"${work}/cyclic.txt" 2>&1 &
   w4=$!
   : >"${work}/loop_p99.txt"
   for _ in $(seq 1 "$((seconds - 2))"); do
@@ -113,7 +117,11 @@ if [[ "${mode}" == load ]]; then
   ws_closed=$(sed -n 's/.* closed=\([0-9]*\).*/\1/p' "${work}/ws.txt")
   ws_rate=$(sed -n 's/.* rate_min_hz=\([0-9.]*\).*/\1/p' "${work}/ws.txt")
   loop_p99=$(median <"${work}/loop_p99.txt")
-  cyc_p99=$(cyclic_p99_us "${work}/cyclic.txt")
+  cyclic_window_p99s "${work}/cyclic.txt" >"${work}/cyclic_p99.txt"
+  cyc_p99=$(median <"${work}/cyclic_p99.txt")
+  loop_worst=$(sort -n "${work}/loop_p99.txt" | tail -1)
+  cyc_worst=$(sort -n "${work}/cyclic_p99.txt" | tail -1)
+  windows="$(grep -c . "${work}/loop_p99.txt") and $(grep -c . "${work}/cyclic_p99.txt")"
   ratio=$(awk -v l="${loop_p99}" -v c="${cyc_p99}" 'BEGIN { printf "%.2f", (c > 0 ? l / c : 0) }')
   growth=$((rss1 - rss0))
 
@@ -123,7 +131,8 @@ if [[ "${mode}" == load ]]; then
   echo "| GET /api/v1/state (wrk -t1 -c4) | ${s_req} requests, $((s_req / seconds)) req/s, ${s_bad} non-2xx, ${s_err} socket errors |"
   echo "| POST /api/v1/cmd/twist (wrk -t1 -c4) | ${t_req} requests, $((t_req / seconds)) req/s, ${t_bad} non-2xx, ${t_err} socket errors |"
   echo "| 50 WebSocket subscribers at 50 Hz | slowest client ${ws_rate} Hz, ${ws_closed} closed |"
-  echo "| loop wake-up p99 (median of 1 s windows) vs cyclictest p99 | ${loop_p99} us vs ${cyc_p99} us: ratio ${ratio} (target <= 1.2) |"
+  echo "| wake-up p99, median of 1 s windows (${windows} windows): loop vs cyclictest | ${loop_p99} us vs ${cyc_p99} us: ratio ${ratio} (target <= 1.2) |"
+  echo "| worst 1 s window p99: loop, cyclictest | ${loop_worst} us, ${cyc_worst} us |"
   echo "| loop overruns during the run | $((ovr1 - ovr0)) |"
   echo "| RSS after warm-up -> end | ${rss0} KiB -> ${rss1} KiB (${growth} KiB; target < 1024) |"
   echo "| descriptors, threads | ${fds0} -> ${fds1}, ${thr0} -> ${thr1} |"
