@@ -39,6 +39,11 @@ int main(int argc, char** argv) {
   httplib::Server server;
   server.new_task_queue = [] { return new httplib::ThreadPool(16); };
   server.set_tcp_nodelay(true);
+  // The same keep-alive as mecanumd's server (server/http/http_server.cpp: 100 requests,
+  // 5 s), not httplib's default of 5 requests per connection: otherwise the bare handler
+  // pays a reconnect every fifth request and the ratio flatters mecanumd.
+  server.set_keep_alive_max_count(100);
+  server.set_keep_alive_timeout(5);
   server.set_socket_options([](socket_t sock) {
     int yes = 1;
     setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof(yes));
