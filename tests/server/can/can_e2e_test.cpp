@@ -79,6 +79,12 @@ struct SimulatedBus {
       return all;
     });
   }
+  bool AllAtZero() {
+    for (double v : VelocitiesTurnsS()) {
+      if (v != 0.0) return false;
+    }
+    return true;
+  }
   std::vector<double> VelocitiesTurnsS() {
     return Nodes([](can::sim::SimBus& b) {
       std::vector<double> v;
@@ -184,14 +190,7 @@ TEST_P(CanEndToEnd, RestTwistTurnsEveryMotorAtTheConvertedSpeed) {
   EXPECT_NEAR(state["measured_twist"]["wz"].get<double>(), 0.3, 0.02);
   // Stop: every motor reaches zero (still enabled, holding).
   ASSERT_EQ(SendJson(client, "POST", "/api/v1/cmd/stop", json::object()).status, 200);
-  EXPECT_TRUE(WaitFor(
-      [&] {
-        for (double v : sim->VelocitiesTurnsS()) {
-          if (v != 0.0) return false;
-        }
-        return true;
-      },
-      3s));
+  EXPECT_TRUE(WaitFor([&] { return sim->AllAtZero(); }, 3s));
   EXPECT_TRUE(sim->AllEnabled());
 }
 
@@ -213,14 +212,7 @@ TEST_P(CanEndToEnd, WebSocketTwistReachesTheDrives) {
   EXPECT_TRUE(moving) << "the drives never turned";
   // Closing the commanding WebSocket stops the robot.
   ws.Close();
-  EXPECT_TRUE(WaitFor(
-      [&] {
-        for (double v : sim->VelocitiesTurnsS()) {
-          if (v != 0.0) return false;
-        }
-        return true;
-      },
-      3s));
+  EXPECT_TRUE(WaitFor([&] { return sim->AllAtZero(); }, 3s));
 }
 
 TEST_P(CanEndToEnd, DriveErrorStopsEveryWheelNamesItAndTheResetCompletesAsynchronously) {
