@@ -314,6 +314,15 @@ void FleetService::Interrupt(const std::string& type, const std::string& level, 
   VdaError e{type, level, {{"orderId", order_.order_id()}, {"lastNodeId", order_.last_node_id()}}, text,
              "the vehicle dropped the rest of the order; send a new order (or cancelOrder first)"};
   spdlog::warn("fleet: order {} stopped: {}", order_.order_id(), text);
+  if (type == "localOperatorOverride") {
+    // A local command that ends the order's plan (a stop too, which leaves no motion command
+    // behind) puts the local operator in charge from now: the state that reports the drop
+    // says MANUAL, and no order is taken for local_hold_s.
+    last_local_ = Clock::now();
+    local_seen_ = true;
+    std::lock_guard lock(status_mutex_);
+    operating_mode_ = fleet::OperatingMode::kManual;
+  }
   order_.ClearRoute();
   AddMessageError(std::move(e));
   plan_done_ = true;

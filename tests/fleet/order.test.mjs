@@ -298,6 +298,20 @@ describe("VDA 5050 over MQTT", () => {
     assertSchemasClean();
   });
 
+  test("a local stop drops the order and puts the local operator in charge at once", async () => {
+    const r = await robot();
+    const since = Date.now();
+    await master.sendOrder(r.serial, order("ls", 0, [{ id: "A", x: 0, y: 0 }, { id: "B", x: 2.0, y: 0 }]));
+    await master.waitFor(r.serial, "state", (b) => b.orderId === "ls" && b.driving, 5000, "driving", since);
+    const stop = await r.send("POST", "/api/v1/cmd/stop", {});
+    assert.equal(stop.status, 200, JSON.stringify(stop.body));
+    // The stop leaves no motion command behind, yet the state that reports the drop says MANUAL.
+    const dropped = await master.waitFor(r.serial, "state", (b) => b.orderId === "ls" && b.nodeStates.length === 0 && hasError(b, "localOperatorOverride"), 5000, "order dropped");
+    assert.equal(dropped.operatingMode, "MANUAL");
+    await master.waitFor(r.serial, "state", (b) => b.operatingMode === "AUTOMATIC", 5000, "AUTOMATIC after local_hold_s", Date.now());
+    assertSchemasClean();
+  });
+
   test("a broken broker connection: retained CONNECTIONBROKEN, the base is finished, the horizon waits; ONLINE again after reconnect", async () => {
     const relay = await new Relay(broker.port).start();
     try {
