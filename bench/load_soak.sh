@@ -17,7 +17,8 @@
 #   endpoint, 10 WebSocket clients) for M minutes; every minute it appends
 #   RSS, descriptors, threads, overruns and the loop's p99 to a CSV (path
 #   printed) and fails (exit 1) when, after the first 5 minutes, RSS grows by
-#   1 MiB or more, or descriptors or threads grow at all.
+#   1 MiB or more, or descriptors or threads stay above their minute-5 count
+#   for 3 samples in a row (one sample above is a connection mid-reconnect).
 #
 # Needs wrk and rt-tests (scripts/install-deps.sh), root (or CAP_SYS_NICE and
 # CAP_IPC_LOCK) for SCHED_FIFO. Build: build/release (cmake --preset release;
@@ -166,7 +167,11 @@ for minute in $(seq 1 "${minutes}"); do
     IFS=, read -r _ base_rss base_fds base_thr _ _ <<<"${row}"
   elif [[ -n "${base_rss:-}" ]]; then
     IFS=, read -r _ rss fd thr _ _ <<<"${row}"
-    if (( rss - base_rss >= 1024 || fd > base_fds || thr > base_thr )); then
+    # A leak stays; a connection caught mid-reconnect (mecanumd closes a keep-alive
+    # connection after 100 requests, wrk opens the next) is one descriptor more for one sample.
+    # So descriptors and threads count as grown when above the base 3 samples running.
+    if (( fd > base_fds || thr > base_thr )); then above=$((${above:-0} + 1)); else above=0; fi
+    if (( rss - base_rss >= 1024 || above >= 3 )); then
       echo "FAIL at minute ${minute}: RSS ${base_rss} -> ${rss} KiB, descriptors ${base_fds} -> ${fd}, threads ${base_thr} -> ${thr}" >&2
       failed=1
     fi
