@@ -144,20 +144,24 @@ std::string FleetService::CannotStart(const Telemetry& t) const {
 
 void FleetService::AddMessageError(VdaError error) { order_.AddOrderError(std::move(error)); }
 
+void FleetService::NoteLocalOperator(Clock::time_point now) {
+  last_local_ = now;
+  local_seen_ = true;
+}
+
+void FleetService::UpdateOperatingMode(Clock::time_point now) {
+  const bool local = local_seen_ && now - last_local_ < std::chrono::duration<double>(config_.fleet.local_hold_s);
+  std::lock_guard lock(status_mutex_);
+  operating_mode_ = local ? fleet::OperatingMode::kManual : fleet::OperatingMode::kAutomatic;
+}
+
 void FleetService::Tick() {
   const Telemetry t = loop_.ReadTelemetry();
   const auto now = Clock::now();
 
   // Who is in charge: a local motion command (not ours) makes the mode MANUAL for local_hold_s.
-  if (t.command_kind != ActiveCommand::kNone && t.commander != kFleetSource) {
-    last_local_ = now;
-    local_seen_ = true;
-  }
-  {
-    std::lock_guard lock(status_mutex_);
-    operating_mode_ = local_seen_ && now - last_local_ < std::chrono::duration<double>(config_.fleet.local_hold_s) ? fleet::OperatingMode::kManual
-                                                                                                                  : fleet::OperatingMode::kAutomatic;
-  }
+  if (t.command_kind != ActiveCommand::kNone && t.commander != kFleetSource) NoteLocalOperator(now);
+  UpdateOperatingMode(now);
 
   for (MqttMessage& m : mqtt_->Drain()) {
     if (m.topic == Topic("order")) HandleOrder(m.payload, t);
@@ -315,13 +319,11 @@ void FleetService::Interrupt(const std::string& type, const std::string& level, 
              "the vehicle dropped the rest of the order; send a new order (or cancelOrder first)"};
   spdlog::warn("fleet: order {} stopped: {}", order_.order_id(), text);
   if (type == "localOperatorOverride") {
-    // A local command that ends the order's plan (a stop too, which leaves no motion command
-    // behind) puts the local operator in charge from now: the state that reports the drop
-    // says MANUAL, and no order is taken for local_hold_s.
-    last_local_ = Clock::now();
-    local_seen_ = true;
-    std::lock_guard lock(status_mutex_);
-    operating_mode_ = fleet::OperatingMode::kManual;
+    // A local command that ended the order's plan (a stop too, which leaves no motion command
+    // behind) is the local operator taking charge: the state reporting the drop says MANUAL.
+    const auto now = Clock::now();
+    NoteLocalOperator(now);
+    UpdateOperatingMode(now);
   }
   order_.ClearRoute();
   AddMessageError(std::move(e));

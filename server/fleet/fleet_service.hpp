@@ -65,6 +65,9 @@ class FleetService {
   void DriveIfNeeded(const Telemetry& t);
   void StopMotion();
   void Interrupt(const std::string& type, const std::string& level, const std::string& text);
+  // Who is in charge: a local operator's action starts local_hold_s of MANUAL.
+  void NoteLocalOperator(Clock::time_point now);
+  void UpdateOperatingMode(Clock::time_point now);
   [[nodiscard]] std::string CannotStart(const Telemetry& t) const;
   [[nodiscard]] nlohmann::json PathBody(const std::vector<fleet::Node>& nodes) const;
   [[nodiscard]] std::optional<std::string> PlanProblem(const std::vector<fleet::Node>& nodes);
